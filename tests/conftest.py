@@ -1,0 +1,18 @@
+"""Test numerics: float64 available and strict dtype promotion, so that any silent mixing of
+float32 and float64 inside the model fails loudly (the diffrax/equinox conftest habit)."""
+
+import jax
+import pytest
+
+jax.config.update("jax_enable_x64", True)
+jax.config.update("jax_numpy_dtype_promotion", "strict")
+
+
+@pytest.fixture(scope="session")
+def small():
+    """A coarse but converged-enough configuration for tests that run many simulations."""
+    return {
+        "numerics.n_theta": 64,
+        "numerics.n_z": 12,
+        "numerics.t_end": 0.12,
+    }

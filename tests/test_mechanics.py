@@ -1,0 +1,178 @@
+"""Gear dynamics, wheel spin-up and friction (MODEL.md sections 4-7)."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import scenario, with_value
+from jax import lax
+
+import touchdown as td
+from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
+from touchdown.tyre import G
+
+
+def _gear_trajectory(params, dt, n, clamped=False):
+    def body(state, _):
+        new, load = gear_step(state, params, dt, axle_clamped=clamped)
+        return new, (new.body, new.axle, load)
+
+    _, out = lax.scan(body, initial_gear_state(params), None, length=n)
+    return out
+
+
+def _clamped_error(params, dt, duration=0.5):
+    m = float(params.landing.mass)
+    k = float(params.gear.strut_stiffness)
+    c = float(params.gear.strut_damping)
+    v0 = float(params.landing.sink_rate)
+    n = round(duration / dt)
+    body, axle, _ = _gear_trajectory(params, dt, n, clamped=True)
+    t = dt * np.arange(1, n + 1)
+    # m y'' + c y' + k y = m g, y(0) = 0, y'(0) = v0 (overdamped for these constants)
+    disc = np.sqrt(c**2 - 4 * k * m)
+    r1, r2 = (-c + disc) / (2 * m), (-c - disc) / (2 * m)
+    y_static = m * G / k
+    b = (v0 + r1 * y_static) / (r2 - r1)
+    a = -y_static - b
+    exact = y_static + a * np.exp(r1 * t) + b * np.exp(r2 * t)
+    assert np.all(np.asarray(axle) == 0)
+    return np.max(np.abs(np.asarray(body) - exact)) / np.max(np.abs(exact))
+
+
+def test_clamped_axle_follows_the_analytic_damped_solution():
+    params, _ = scenario()
+    coarse, fine = _clamped_error(params, 2e-5), _clamped_error(params, 1e-5)
+    assert fine < 3e-5  # relative to the largest displacement
+    # semi-implicit Euler is first order: halving dt halves the error
+    assert 1.8 < coarse / fine < 2.2
+
+
+def test_gear_settles_to_static_equilibrium():
+    params, _ = scenario()
+    dt, n = 2e-4, 150_000  # 30 s: the slow overdamped mode decays as exp(-0.97 t)
+    body, axle, load = _gear_trajectory(params, dt, n)
+    m = float(params.landing.mass)
+    mw = float(params.gear.wheel_mass)
+    k = float(params.gear.strut_stiffness)
+    kt = float(params.tyre.vertical_stiffness)
+    np.testing.assert_allclose(float(load[-1]), (m + mw) * G, rtol=1e-6)
+    np.testing.assert_allclose(float(axle[-1]), (m + mw) * G / kt, rtol=1e-6)
+    np.testing.assert_allclose(float(body[-1] - axle[-1]), m * G / k, rtol=1e-6)
+
+
+def test_tyre_never_pulls_and_is_zero_off_the_ground():
+    params, _ = scenario()
+    lifted = GearState(body=-0.01, body_velocity=0.0, axle=-0.01, axle_velocity=-1.0)
+    rebounding = GearState(body=0.0, body_velocity=0.0, axle=1e-4, axle_velocity=-50.0)
+    assert float(tyre_load(lifted, params)) == 0.0
+    assert float(tyre_load(rebounding, params)) == 0.0
+
+
+@pytest.mark.parametrize("model", ["constant", "burckhardt"])
+@pytest.mark.parametrize(
+    "row",
+    [
+        {"prespin": 0.0, "mu": 0.65},
+        {"prespin": 0.3, "mu": 0.4, "mass": 12000.0},
+        {"prespin": 0.7, "mu": 0.9, "sink_rate": 1.0},
+        {"prespin": 1.4, "mu": 0.65, "mass": 25000.0},
+    ],
+)
+def test_friction_energy_equals_half_inertia_delta_omega_squared(model, row, small):
+    """With r_e fixed and no drive torque, the energy dissipated in spin-up is 1/2 I (dw)^2
+    whatever mu or F_R(t) do (MODEL.md section 10)."""
+    rows = [{**row, "friction.model": model, "tyre.radius_model": "rigid"}]
+    out = td.simulate(rows, overrides=small).iloc[0]
+    assert out["status"] == "ok"
+    omega0 = row["prespin"] * out["speed"] / 0.6223
+    expected = 0.5 * 31.4 * (out["final_omega_rad_s"] - omega0) ** 2
+    np.testing.assert_allclose(out["friction_energy_j"], expected, rtol=5e-3)
+
+
+def test_semi_implicit_spin_converges_as_the_slip_scale_shrinks(small):
+    scales = [0.1, 0.05, 0.025, 0.0125, 0.00625]
+    rows = [{"friction.slip_speed_scale": s} for s in scales]
+    out = td.simulate(rows, overrides=small)
+    assert (out["status"] == "ok").all()
+    for metric in ("friction_energy_j", "skid_time_s", "full_skid_time_s", "slip_distance_m"):
+        values = out[metric].to_numpy()
+        steps = np.abs(np.diff(values))
+        assert np.all(np.isfinite(values)), metric
+        # the change per halving shrinks, and the last one is small
+        assert steps[-1] <= steps[0], metric
+        assert steps[-1] <= 0.01 * abs(values[-1]), metric
+
+
+def test_metrics_converge_under_time_step_refinement(small):
+    rows = [
+        {"numerics.dt": 2e-5, "numerics.thermal_every": 5},
+        {"numerics.dt": 1e-5, "numerics.thermal_every": 10},
+        {"numerics.dt": 5e-6, "numerics.thermal_every": 20},
+    ]
+    out = td.simulate([{**r, "prespin": p} for p in (0.0, 0.5) for r in rows], overrides=small)
+    for metric, rtol in [
+        ("friction_energy_j", 2e-3),
+        ("peak_load_n", 1e-3),
+        ("skid_time_s", 1e-2),
+        ("full_skid_time_s", 1e-2),
+        ("max_omega_rad_s", 1e-4),
+    ]:
+        values = out[metric].to_numpy().reshape(2, 3)
+        for line in values:
+            # first-order scheme: successive differences roughly halve, finest pair is close
+            np.testing.assert_allclose(line[1], line[2], rtol=rtol, atol=1e-9, err_msg=metric)
+
+
+def test_float32_agrees_with_float64(small):
+    rows = [{"prespin": p} for p in (0.0, 0.5, 1.0)]
+    f64 = td.simulate(rows, overrides=small, precision="float64")
+    f32 = td.simulate(rows, overrides=small, precision="float32")
+    for metric, rtol, atol in [
+        ("friction_energy_j", 1e-3, 1.0),
+        ("peak_load_n", 1e-4, 0.0),
+        ("skid_time_s", 1e-3, 1e-4),
+        ("max_omega_rad_s", 1e-4, 0.0),
+        ("peak_temp_c", 0.0, 1.0),
+        ("wear_g", 1e-2, 1e-3),
+    ]:
+        np.testing.assert_allclose(f32[metric], f64[metric], rtol=rtol, atol=atol, err_msg=metric)
+
+
+def test_batch_equals_rows_one_by_one_and_does_not_recompile(small):
+    rows = [{"prespin": p, "sink_rate": s} for p, s in [(0.0, 2.5), (0.4, 1.0), (0.9, 4.0)]]
+    batch = td.simulate(rows, overrides=small)
+    single = [td.simulate([r], overrides=small).iloc[0] for r in rows]
+    for i, one in enumerate(single):
+        for metric in td.METRICS:
+            np.testing.assert_allclose(batch[metric][i], one[metric], rtol=1e-12, atol=1e-12)
+    before = td.batch.TRACE_COUNT["n"]
+    td.simulate([{**r, "mu": 0.6} for r in rows], overrides=small)
+    assert td.batch.TRACE_COUNT["n"] == before
+
+
+def _gradient_case():
+    params, config = scenario(
+        {"prespin": 0.3},
+        **{"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1},
+    )
+    return params, config
+
+
+@pytest.mark.parametrize("name", ["prespin", "tyre.inertia", "mu"])
+def test_mechanical_gradients_match_finite_differences(name):
+    params, config = _gradient_case()
+    metrics = ("friction_energy_j", "slip_distance_m", "smooth_skid_time_s")
+
+    def f(x):
+        out, _ = td.simulate_scenario(with_value(params, name, x), config)
+        return jnp.stack([out[m] for m in metrics])
+
+    x0 = td.params_to_flat(params)[name]
+    h = 1e-5 * max(abs(float(x0)), 1.0)
+    fd = (f(x0 + h) - f(x0 - h)) / (2 * h)
+    forward = jax.jvp(f, (x0,), (jnp.ones_like(x0),))[1]
+    reverse = jax.jacrev(f)(x0)
+    assert np.all(np.abs(np.asarray(fd)) > 0)
+    np.testing.assert_allclose(forward, fd, rtol=1e-4)
+    np.testing.assert_allclose(reverse, forward, rtol=1e-9)

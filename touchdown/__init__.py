@@ -1,0 +1,45 @@
+"""touchdown: aircraft main-landing-gear touchdown, tread heating and wear, in JAX.
+
+Public API (everything else may change):
+
+- :func:`simulate` / :func:`simulate_history`: run scenarios, get a DataFrame / time histories.
+- :func:`build_table`: the resolved, validated design table behind a call.
+- :func:`batched_kernel`, :func:`simulate_scenario`, :class:`Params`, :class:`Config`: the pure
+  JAX functions and pytrees, for gradients and custom batching.
+- :data:`REGISTRY`, :data:`SURFACES`: parameter metadata (dotted names, units, ranges) and
+  runway surfaces. :class:`InputError`: raised on bad input.
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from touchdown.batch import batched_kernel, params_batch, simulate, simulate_history
+from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_to_flat
+from touchdown.scenarios import InputError, build_table, load_param_file, preset_names
+from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, simulate_scenario
+from touchdown.surfaces import SURFACES
+
+try:
+    __version__ = version("touchdown")
+except PackageNotFoundError:  # running from a source tree
+    __version__ = "0+unknown"
+
+__all__ = [
+    "EXTRA_METRICS",
+    "METRICS",
+    "REGISTRY",
+    "STATUS_NAMES",
+    "SURFACES",
+    "Config",
+    "InputError",
+    "Params",
+    "batched_kernel",
+    "build_table",
+    "load_param_file",
+    "params_batch",
+    "params_from_flat",
+    "params_to_flat",
+    "preset_names",
+    "simulate",
+    "simulate_history",
+    "simulate_scenario",
+]

@@ -1,0 +1,212 @@
+"""Batches of scenarios: one jitted, vmapped kernel per static configuration, run in chunks.
+
+:func:`simulate` is the public entry: it resolves and validates the design table
+(:mod:`touchdown.scenarios`), refuses thermally unstable rows, runs every group of rows that shares
+a static :class:`~touchdown.params.Config` through :func:`batched_kernel` in fixed-size chunks
+(padded, so a second batch of the same size does not recompile) and returns a DataFrame.
+"""
+
+from __future__ import annotations
+
+import functools
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pandas as pd
+
+from touchdown.params import (
+    INPUT_NAMES,
+    STATIC_NAMES,
+    TRACED_NAMES,
+    Config,
+    Params,
+    config_from_flat,
+    params_from_flat,
+)
+from touchdown.scenarios import InputError, build_table, stability_error, unstable_rows
+from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, UNSTABLE, simulate_scenario
+
+#: how many times a batched kernel has been traced (a test guards against recompiles)
+TRACE_COUNT = {"n": 0}
+
+PRECISIONS = ("float32", "float64")
+
+
+def resolve_dtype(precision: str | None):
+    """The float dtype for ``precision``; None picks float64 when x64 is enabled, else float32.
+
+    The library never enables x64 itself: float64 needs ``jax.config.update("jax_enable_x64",
+    True)`` first (the CLI does this for ``--precision float64``).
+    """
+    x64 = jax.config.jax_enable_x64
+    if precision is None:
+        return jnp.float64 if x64 else jnp.float32
+    if precision not in PRECISIONS:
+        raise InputError(
+            f"precision = {precision!r} is not allowed: must be one of float32, float64"
+        )
+    if precision == "float64" and not x64:
+        raise InputError(
+            "precision = 'float64' needs 64-bit JAX: call "
+            "jax.config.update('jax_enable_x64', True) before simulating"
+        )
+    return jnp.dtype(precision)
+
+
+@functools.lru_cache(maxsize=64)
+def batched_kernel(config: Config, history_every: int | None = None):
+    """The jitted array function for a batch: ``Params`` with ``(batch,)`` leaves -> (metrics,
+    history) with ``(batch, ...)`` leaves. Differentiable with ``jax.jvp``/``jax.grad``."""
+
+    def one(params: Params):
+        return simulate_scenario(params, config, history_every)
+
+    def batch(params: Params):
+        TRACE_COUNT["n"] += 1
+        return jax.vmap(one)(params)
+
+    return jax.jit(batch)
+
+
+def params_batch(table: pd.DataFrame, dtype) -> Params:
+    """Stack the traced columns of ``table`` into a Params pytree of ``(rows,)`` arrays."""
+    return params_from_flat(
+        {name: jnp.asarray(table[name].to_numpy(dtype=float), dtype=dtype) for name in TRACED_NAMES}
+    )
+
+
+def _bucket(n: int, chunk_size: int) -> int:
+    """Padded chunk length: the next power of two up to ``chunk_size`` (bounded recompiles)."""
+    return min(chunk_size, 1 << max(n - 1, 0).bit_length())
+
+
+def run_table(
+    table: pd.DataFrame,
+    *,
+    dtype,
+    chunk_size: int = 1024,
+    skip: np.ndarray | None = None,
+) -> dict[str, np.ndarray]:
+    """Run every row of a resolved table; rows in ``skip`` get NaN metrics and status unstable.
+
+    Returns:
+        metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``).
+    """
+    if chunk_size < 1:
+        raise InputError(f"chunk_size = {chunk_size} is not allowed: must be >= 1")
+    n = len(table)
+    out = {name: np.full(n, np.nan) for name in METRICS + EXTRA_METRICS}
+    out["bounced"] = np.zeros(n, bool)
+    out["status"] = np.full(n, UNSTABLE, np.int32)
+    skip = np.zeros(n, bool) if skip is None else skip
+    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
+    for _, index in table.groupby(static, sort=False).indices.items():
+        index = index[~skip[index]]
+        if index.size == 0:
+            continue
+        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
+        kernel = batched_kernel(config)
+        size = _bucket(index.size, chunk_size)
+        for start in range(0, index.size, size):
+            rows = index[start : start + size]
+            padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
+            metrics, _ = kernel(params_batch(table.iloc[padded], dtype))
+            for name, values in jax.device_get(metrics).items():
+                out[name][rows] = np.asarray(values)[: rows.size]
+    return out
+
+
+def results_frame(table: pd.DataFrame, results: Mapping[str, np.ndarray], per_aircraft=False):
+    """The output DataFrame: scenario inputs, explicitly set parameters, metrics, statuses."""
+    chosen = list(INPUT_NAMES) + [
+        n for n in table.attrs.get("set", []) if n not in INPUT_NAMES and n in table.columns
+    ]
+    frame = table[chosen].copy()
+    for name in METRICS:
+        frame[name] = results[name]
+    frame["bounced"] = results["bounced"].astype(bool)
+    status = np.asarray(STATUS_NAMES, dtype=object)[results["status"]]
+    frame["ok"] = np.isin(status, ("ok",))
+    frame["status"] = status
+    for name in EXTRA_METRICS:
+        frame[name] = results[name]
+    if per_aircraft:
+        wheels = table["gear.main_wheels"].to_numpy()
+        for name in ("wear_g", "friction_energy_j", "tread_energy_j"):
+            frame[f"aircraft_{name}"] = wheels * results[name]
+    return frame
+
+
+def simulate(
+    scenarios: Any = None,
+    *,
+    preset: str = "default",
+    params: str | Path | Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    precision: str | None = None,
+    chunk_size: int = 1024,
+    per_aircraft: bool = False,
+) -> pd.DataFrame:
+    """Simulate touchdowns, one row per scenario.
+
+    Args:
+        scenarios: a DataFrame, a sequence of mappings or one mapping of scenario inputs
+            (``speed`` [m/s], ``sink_rate`` [m/s], ``prespin`` [-], ``mu`` [-], ``surface``, ...)
+            and/or dotted parameter names (``tyre.inertia`` [kg m^2], ...); None: the nominal
+            landing.
+        preset: shipped parameter preset (``default``).
+        params: TOML parameter file or mapping of dotted names, on top of the preset.
+        overrides: dotted name -> value for every row, on top of ``params``.
+        precision: ``float32`` or ``float64`` (needs x64 enabled); None follows JAX's setting.
+        chunk_size: rows per compiled call (bounds memory).
+        per_aircraft: add ``aircraft_*`` totals (x ``gear.main_wheels``).
+
+    Returns:
+        DataFrame with the inputs, the metrics of MODEL.md section 10, ``bounced``, ``ok``,
+        ``status`` and diagnostics (``smooth_*``, ``final_*``, heat stored and lost).
+
+    Raises:
+        InputError: bad input, or a row whose thermal step is above the stable limit.
+    """
+    dtype = resolve_dtype(precision)
+    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
+    unstable = unstable_rows(table)
+    if unstable.any():
+        raise InputError(stability_error(table, unstable))
+    results = run_table(table, dtype=dtype, chunk_size=chunk_size)
+    return results_frame(table, results, per_aircraft)
+
+
+def simulate_history(
+    scenarios: Any = None,
+    *,
+    every: int = 10,
+    preset: str = "default",
+    params: str | Path | Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    precision: str | None = None,
+) -> list[dict[str, np.ndarray]]:
+    """Time histories of a few scenarios (one dict per row), a snapshot every ``every`` thermal
+    steps: time, load, friction force, omega and free-rolling omega, slip, axle and body
+    displacement, friction flux, energies, wear, the reported temperature per column
+    ``(time, n_theta)`` and the tread field ``(time, n_theta, n_z)``."""
+    dtype = resolve_dtype(precision)
+    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
+    unstable = unstable_rows(table)
+    if unstable.any():
+        raise InputError(stability_error(table, unstable))
+    histories = []
+    for i in range(len(table)):
+        row = table.iloc[[i]]
+        config = config_from_flat(row.iloc[0][list(STATIC_NAMES)].to_dict())
+        if every < 1 or config.n_thermal % every:
+            raise InputError(
+                f"every = {every} is not allowed: must divide the {config.n_thermal} thermal steps"
+            )
+        _, history = batched_kernel(config, every)(params_batch(row, dtype))
+        histories.append({k: np.asarray(v)[0] for k, v in jax.device_get(history).items()})
+    return histories

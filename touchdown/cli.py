@@ -1,0 +1,219 @@
+"""The ``touchdown`` command line: a thin shell over :func:`touchdown.simulate`.
+
+Bad input prints one line ``touchdown: error: ...`` naming the parameter, the value and the allowed
+range, and exits with status 2 before anything is computed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+from typing import Any
+
+from touchdown.params import REGISTRY
+from touchdown.scenarios import InputError, check_name
+from touchdown.surfaces import SURFACES
+
+#: CLI list options -> scenario column, with help text (units)
+RUN_LISTS = {
+    "speed": ("speed", "ground speed at touchdown [m/s] (default 75.6)"),
+    "sink_rate": ("sink_rate", "vertical speed at first contact [m/s] (default 2.5)"),
+    "prespin": ("prespin", "tread speed before contact / ground speed [-], in [0, 2] (default 0)"),
+    "mu": ("mu", "friction coefficient of the constant model [-] (default 0.65)"),
+    "surface": ("surface", f"runway surface, one of {', '.join(SURFACES)} (default dry_concrete)"),
+    "friction": ("friction.model", "friction model: constant or burckhardt (default constant)"),
+}
+
+#: columns shown by --format table
+TABLE_COLUMNS = (
+    "speed",
+    "sink_rate",
+    "prespin",
+    "peak_temp_c",
+    "peak_surface_temp_c",
+    "wear_g",
+    "friction_energy_j",
+    "full_skid_time_s",
+    "skid_time_s",
+    "max_omega_rad_s",
+    "peak_load_n",
+    "status",
+)
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # one line, exit 2, like InputError
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _value(text: str) -> Any:
+    try:
+        number = float(text)
+    except ValueError:
+        return text
+    return number
+
+
+def _split(option: str, text: str) -> list[Any]:
+    items = [t.strip() for t in text.split(",")]
+    if any(t == "" for t in items):
+        raise InputError(f"--{option} = {text!r} has an empty item: give comma-separated values")
+    return [_value(t) for t in items]
+
+
+def zip_columns(columns: dict[str, list[Any]]) -> list[dict[str, Any]]:
+    """Zip equal-length lists into rows; single values broadcast."""
+    lengths = {len(v) for v in columns.values() if len(v) > 1}
+    if len(lengths) > 1:
+        detail = ", ".join(f"{k} has {len(v)}" for k, v in columns.items() if len(v) > 1)
+        raise InputError(f"list lengths differ ({detail}): give lists of one length, or one value")
+    n = lengths.pop() if lengths else 1
+    return [{k: (v[i] if len(v) > 1 else v[0]) for k, v in columns.items()} for i in range(n)]
+
+
+def _settings(items: list[str]) -> dict[str, list[Any]]:
+    out: dict[str, list[Any]] = {}
+    for item in items or []:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        if not sep or not name:
+            raise InputError(f"--set {item!r} is not NAME=VALUE: e.g. --set tyre.inertia=100")
+        check_name(name, "--set: ")
+        out[name] = _split(f"set {name}", text)
+    return out
+
+
+def _add_common(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        dest="settings",
+        help="set any parameter by dotted name (e.g. tyre.inertia=100, numerics.dt=5e-6); a "
+        "comma-separated VALUE list is zipped with the other lists; repeatable",
+    )
+    p.add_argument("--preset", default="default", help="named parameter preset (default: default)")
+    p.add_argument("--params", metavar="FILE", help="TOML parameter file applied on the preset")
+    p.add_argument(
+        "--precision",
+        choices=("float32", "float64"),
+        default="float32",
+        help="floating-point precision of the run (default float32)",
+    )
+    p.add_argument(
+        "--format",
+        choices=("table", "json", "csv"),
+        default="table",
+        dest="fmt",
+        help="output format: an aligned table, JSON (a list of row objects, NaN as null) or CSV",
+    )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="touchdown",
+        description="Aircraft main-gear touchdown: wheel spin-up, tread temperature and wear. "
+        "SI units; temperatures in degC.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    run = sub.add_parser(
+        "run",
+        help="simulate scenarios given on the command line",
+        description="Simulate one wheel from first contact to numerics.t_end. Each list option "
+        "takes comma-separated values; equal-length lists are zipped, a single value is "
+        "broadcast.",
+    )
+    for option, (_, text) in RUN_LISTS.items():
+        run.add_argument(f"--{option.replace('_', '-')}", dest=option, metavar="LIST", help=text)
+    _add_common(run)
+    run.add_argument(
+        "--per-aircraft",
+        action="store_true",
+        help="add aircraft_* totals: per-wheel values x gear.main_wheels (16)",
+    )
+    params = sub.add_parser("params", help="list every parameter with unit, default and range")
+    params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
+    return parser
+
+
+def emit(frame, fmt: str, columns=None) -> str:
+    """Render a results DataFrame as table, JSON (NaN -> null) or CSV."""
+    if fmt == "json":
+        records = frame.to_dict(orient="records")
+        clean = [{k: _json_value(v) for k, v in r.items()} for r in records]
+        return json.dumps(clean, indent=2)
+    if fmt == "csv":
+        return frame.to_csv(index=False)
+    shown = frame[[c for c in (columns or frame.columns) if c in frame.columns]]
+    return shown.to_string(index=False, float_format=lambda x: f"{x:.4g}")
+
+
+def _json_value(value: Any) -> Any:
+    if hasattr(value, "item"):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def _run(args) -> str:
+    columns: dict[str, list[Any]] = {}
+    for option, (name, _) in RUN_LISTS.items():
+        text = getattr(args, option)
+        if text is not None:
+            columns[name] = _split(option.replace("_", "-"), text)
+    columns.update(_settings(args.settings))
+    rows = zip_columns(columns) if columns else [{}]
+    if args.precision == "float64":
+        import jax
+
+        jax.config.update("jax_enable_x64", True)
+    from touchdown.batch import simulate
+
+    frame = simulate(
+        rows,
+        preset=args.preset,
+        params=args.params,
+        precision=args.precision,
+        per_aircraft=args.per_aircraft,
+    )
+    extra = [c for c in frame.columns if c.startswith("aircraft_")]
+    return emit(frame, args.fmt, list(TABLE_COLUMNS) + extra)
+
+
+def _params(args) -> str:
+    rows = []
+    for name, (_, _, spec) in REGISTRY.items():
+        rows.append(
+            {
+                "name": name,
+                "default": spec.default,
+                "unit": spec.unit,
+                "allowed": spec.range_text(),
+                "static": spec.static,
+                "description": spec.doc,
+            }
+        )
+    if args.fmt == "json":
+        return json.dumps(rows, indent=2)
+    import pandas as pd
+
+    return pd.DataFrame(rows).to_string(index=False)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        text = {"run": _run, "params": _params}[args.command](args)
+    except InputError as err:
+        print(f"touchdown: error: {err}", file=sys.stderr)
+        return 2
+    print(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""Slip friction and the semi-implicit wheel-spin update (MODEL.md sections 6-7).
+
+Slip speed v_s = v - r_e omega (> 0: tread slower than the ground). The longitudinal force is
+F_x = F_R * f(v_s) with f(v_s) = mu(lambda) * tanh(v_s / v_eps) and lambda = |v_s| / v.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from touchdown.params import Config, Params
+
+
+def friction_coefficient(slip_speed, params: Params, config: Config):
+    """Friction coefficient mu [-] at slip speed ``slip_speed`` [m/s].
+
+    ``constant``: ``mu`` of the row. ``burckhardt``:
+    mu(lambda, v) = [C1 (1 - exp(-C2 lambda)) - C3 lambda] exp(-C4 lambda v).
+    """
+    if config.friction_model == "constant":
+        return params.landing.mu + 0.0 * slip_speed
+    speed = params.landing.speed
+    slip = jnp.abs(slip_speed) / speed
+    f = params.friction
+    return (f.c1 * (1.0 - jnp.exp(-f.c2 * slip)) - f.c3 * slip) * jnp.exp(-f.c4 * slip * speed)
+
+
+def force_per_load(slip_speed, params: Params, config: Config):
+    """f(v_s) = F_x / F_R = mu * tanh(v_s / v_eps) [-], odd in v_s."""
+    regularised_sign = jnp.tanh(slip_speed / params.friction.slip_speed_scale)
+    return friction_coefficient(slip_speed, params, config) * regularised_sign
+
+
+def spin_step(omega, load, rolling_radius, params: Params, config: Config, dt, drive_torque):
+    """Advance wheel speed omega [rad/s] by ``dt`` under friction and a drive torque [N m].
+
+    I omega' = F_x r_e + drive_torque, with f linearised around the current slip speed
+    (f(v_s + dv) ~ f + f' dv, dv = -r_e d_omega): the backward-Euler-like step stays stable as
+    v_eps -> 0 while the step itself remains explicit. f' is clipped at 0 so a falling
+    friction curve never weakens the implicit damping.
+
+    Returns:
+        (new omega [rad/s], the friction force F_x [N] actually applied in the step).
+    """
+    slip_speed = params.landing.speed - rolling_radius * omega
+    f, df = jax.jvp(
+        lambda vs: force_per_load(vs, params, config), (slip_speed,), (1.0 + 0.0 * slip_speed,)
+    )
+    df = jnp.maximum(df, 0.0)
+    inertia = params.tyre.inertia
+    delta_omega = (
+        dt
+        * (load * f * rolling_radius + drive_torque)
+        / (inertia + dt * load * rolling_radius**2 * df)
+    )
+    applied_force = load * (f - df * rolling_radius * delta_omega)
+    return omega + delta_omega, applied_force

@@ -1,0 +1,450 @@
+"""Parameters of one scenario: the single source of names, defaults, units and allowed ranges.
+
+Every physical quantity of MODEL.md sections 2-3 is a field of one of the frozen dataclasses below.
+Traced values (sweepable per row, differentiable) live in :class:`Params`, a pytree of scalars (or
+of ``(batch,)`` arrays once batched). Static choices (model options, grid sizes, step counts) live
+in :class:`Config`, which is hashable and passed to ``jit`` as a static argument.
+
+Each field carries its dotted name, unit, allowed range and a one-line description in its metadata;
+:data:`REGISTRY` collects them for validation, the CLI and the docs table.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+
+INF = math.inf
+
+
+@dataclass(frozen=True)
+class Spec:
+    """Metadata of one parameter (see :data:`REGISTRY`)."""
+
+    name: str
+    default: Any
+    unit: str
+    doc: str
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple[str, ...] | None = None
+    integer: bool = False
+    static: bool = False
+
+    def range_text(self) -> str:
+        """Human-readable allowed range, e.g. ``(0, 200] m/s`` or ``one of a, b``."""
+        if self.choices is not None:
+            return "one of " + ", ".join(self.choices)
+        left = "(" if self.lo_open else "["
+        right = ")" if self.hi_open else "]"
+        kind = "an integer in " if self.integer else ""
+        unit = f" {self.unit}" if self.unit and self.unit != "-" else ""
+        return f"{kind}{left}{_fmt(self.lo)}, {_fmt(self.hi)}{right}{unit}"
+
+    def check(self, value: Any) -> str | None:
+        """Return an error text if ``value`` (a scalar) is not allowed, else None."""
+        if self.choices is not None:
+            if not isinstance(value, str) or value not in self.choices:
+                return f"{self.name} = {value!r} is not allowed: must be {self.range_text()}"
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            try:
+                value = float(value)
+            except (TypeError, ValueError):
+                return f"{self.name} = {value!r} is not a number: must be {self.range_text()}"
+        if math.isnan(value):
+            return f"{self.name} = nan is not allowed: must be in {self.range_text()}"
+        if self.integer and value != int(value):
+            return f"{self.name} = {value!r} is not an integer: must be {self.range_text()}"
+        below = value <= self.lo if self.lo_open else value < self.lo
+        above = value >= self.hi if self.hi_open else value > self.hi
+        if below or above:
+            return f"{self.name} = {value!r} is out of range: must be in {self.range_text()}"
+        return None
+
+
+def _fmt(x: float | None) -> str:
+    if x is None or x == INF:
+        return "inf"
+    if x == -INF:
+        return "-inf"
+    return f"{x:g}"
+
+
+def _param(name, default, unit, doc, lo=-INF, hi=INF, *, lo_open=False, hi_open=False, **kw):
+    spec = Spec(name, default, unit, doc, lo, hi, lo_open, hi_open, **kw)
+    return dataclasses.field(default=default, metadata={"spec": spec})
+
+
+def _positive(name, default, unit, doc, hi=INF):
+    return _param(name, default, unit, doc, 0.0, hi, lo_open=True)
+
+
+def _pytree(cls):
+    cls = dataclass(frozen=True)(cls)
+    names = [f.name for f in dataclasses.fields(cls)]
+    return jax.tree_util.register_dataclass(cls, data_fields=names, meta_fields=[])
+
+
+# --- traced parameters -------------------------------------------------------------------------
+
+
+@_pytree
+class Landing:
+    """Scenario inputs of MODEL.md section 2 (temperatures in degC at this boundary)."""
+
+    speed: Any = _positive("speed", 75.6, "m/s", "ground speed at touchdown, held constant", 150.0)
+    sink_rate: Any = _param("sink_rate", 2.5, "m/s", "vertical speed at first contact", 0.0, 10.0)
+    prespin: Any = _param(
+        "prespin", 0.0, "-", "tread surface speed before contact / ground speed", 0.0, 2.0
+    )
+    mass: Any = _positive("mass", 18484.0, "kg", "aircraft mass carried by this wheel", 1.0e5)
+    mu: Any = _param("mu", 0.65, "-", "friction coefficient of the `constant` model", 0.0, 2.0)
+    t_tread0: Any = _param("t_tread0", 22.0, "degC", "initial tread temperature", -60.0, 150.0)
+    t_runway: Any = _param("t_runway", 22.0, "degC", "runway surface temperature", -60.0, 100.0)
+    t_air: Any = _param("t_air", 22.0, "degC", "air temperature", -60.0, 60.0)
+    spin_torque: Any = _param(
+        "spin_torque", 0.0, "N m", "drive torque kept on the wheel after contact", -1e5, 1e5
+    )
+    inflation_pressure: Any = _param(
+        "inflation_pressure", 1.482e6, "Pa", "tyre inflation pressure", 1e5, 5e6
+    )
+
+
+@_pytree
+class Gear:
+    """Two-mass vertical gear (MODEL.md section 4)."""
+
+    wheel_mass: Any = _positive("gear.wheel_mass", 184.4, "kg", "unsprung mass: tyre + rim", 5000.0)
+    strut_stiffness: Any = _positive(
+        "gear.strut_stiffness", 3.12e5, "N/m", "linear oleo stiffness", 1e9
+    )
+    strut_damping: Any = _param(
+        "gear.strut_damping", 3.42e5, "N s/m", "linear oleo damping", 0.0, 1e9
+    )
+    lift_fraction: Any = _param(
+        "gear.lift_fraction", 0.0, "-", "share of weight carried by the wing", 0.0, 1.0
+    )
+    main_wheels: Any = _param(
+        "gear.main_wheels",
+        16.0,
+        "-",
+        "main wheels per aircraft (per-aircraft totals)",
+        1.0,
+        64.0,
+        integer=True,
+    )
+
+
+@_pytree
+class Tyre:
+    """Tyre geometry, vertical stiffness and spin inertia (MODEL.md sections 3, 5, 6)."""
+
+    radius: Any = _positive("tyre.radius", 0.6223, "m", "unloaded tyre radius R", 3.0)
+    width: Any = _positive("tyre.width", 0.4826, "m", "tyre section width D", 2.0)
+    vertical_stiffness: Any = _positive(
+        "tyre.vertical_stiffness", 1751268.0, "N/m", "tyre vertical stiffness k_t", 1e10
+    )
+    vertical_damping: Any = _param(
+        "tyre.vertical_damping", 22.0, "N s/m", "tyre vertical damping c_t", 0.0, 1e8
+    )
+    footprint_ratio: Any = _positive(
+        "tyre.footprint_ratio", 1.6, "-", "contact ellipse length / width", 10.0
+    )
+    inertia: Any = _positive("tyre.inertia", 31.4, "kg m^2", "wheel spin inertia I", 1e4)
+    rim_radius: Any = _positive("tyre.rim_radius", 0.255, "m", "rim radius (approach phase)", 3.0)
+
+
+@_pytree
+class Friction:
+    """Slip friction (MODEL.md sections 6-7). C1-C3 default to the row's `surface`."""
+
+    slip_speed_scale: Any = _positive(
+        "friction.slip_speed_scale", 0.1, "m/s", "regularisation v_eps of sign(v_s)", 10.0
+    )
+    c1: Any = _param("friction.c1", 1.1973, "-", "Burckhardt C1 (default: from surface)", 0.0, 5.0)
+    c2: Any = _param("friction.c2", 25.168, "-", "Burckhardt C2 (default: from surface)", 0.0, 1e3)
+    c3: Any = _param("friction.c3", 0.5373, "-", "Burckhardt C3 (default: from surface)", 0.0, 5.0)
+    c4: Any = _param("friction.c4", 0.0, "s/m", "Burckhardt speed decay C4", 0.0, 1.0)
+
+
+@_pytree
+class Thermal:
+    """Heat partition, tread and runway materials, measurement footprint (MODEL.md section 8)."""
+
+    eta: Any = _param("thermal.eta", 0.9, "-", "tread share of friction heat (`fixed`)", 0.0, 1.0)
+    tread_conductivity: Any = _positive(
+        "thermal.tread_conductivity", 0.25, "W/(m K)", "tread rubber conductivity", 100.0
+    )
+    tread_density: Any = _positive(
+        "thermal.tread_density", 1125.0, "kg/m^3", "tread rubber density", 1e4
+    )
+    tread_specific_heat: Any = _positive(
+        "thermal.tread_specific_heat", 1900.0, "J/(kg K)", "tread rubber specific heat", 1e5
+    )
+    runway_conductivity: Any = _positive(
+        "thermal.runway_conductivity",
+        1.4,
+        "W/(m K)",
+        "runway conductivity (default: surface)",
+        100.0,
+    )
+    runway_density: Any = _positive(
+        "thermal.runway_density", 2300.0, "kg/m^3", "runway density (default: surface)", 1e4
+    )
+    runway_specific_heat: Any = _positive(
+        "thermal.runway_specific_heat",
+        880.0,
+        "J/(kg K)",
+        "runway specific heat (default: surface)",
+        1e5,
+    )
+    h_air: Any = _param(
+        "thermal.h_air", 50.0, "W/(m^2 K)", "convection to air outside the patch", 0.0, 1e4
+    )
+    report_depth: Any = _positive(
+        "thermal.report_depth", 2e-3, "m", "depth d_rep of the reported-temperature footprint", 0.1
+    )
+    report_length: Any = _positive(
+        "thermal.report_length",
+        0.6,
+        "m",
+        "length l_rep of the reported-temperature footprint",
+        10.0,
+    )
+    band_width: Any = _param(
+        "thermal.band_width",
+        0.0,
+        "m",
+        "strip width per tread column; 0 = static footprint width",
+        0.0,
+        2.0,
+    )
+
+
+@_pytree
+class Wear:
+    """Archard wear with temperature-dependent hardness (MODEL.md section 9)."""
+
+    archard_k: Any = _param("wear.archard_k", 4.6e-4, "-", "Archard wear coefficient K_e", 0.0, 1.0)
+    shore_20: Any = _param("wear.shore_20", 70.0, "Shore A", "hardness at 20 degC", 0.0, 100.0)
+    shore_200: Any = _param("wear.shore_200", 55.0, "Shore A", "hardness at 200 degC", 0.0, 100.0)
+
+
+@_pytree
+class Params:
+    """All traced parameters of one scenario, grouped as in MODEL.md section 3."""
+
+    landing: Landing = dataclasses.field(default_factory=Landing)
+    gear: Gear = dataclasses.field(default_factory=Gear)
+    tyre: Tyre = dataclasses.field(default_factory=Tyre)
+    friction: Friction = dataclasses.field(default_factory=Friction)
+    thermal: Thermal = dataclasses.field(default_factory=Thermal)
+    wear: Wear = dataclasses.field(default_factory=Wear)
+
+
+# --- static configuration ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Config:
+    """Static choices: model options and numerics. Hashable; one value per compiled batch."""
+
+    friction_model: str = _param(
+        "friction.model",
+        "constant",
+        "",
+        "friction law",
+        choices=("constant", "burckhardt"),
+        static=True,
+    )
+    partition: str = _param(
+        "thermal.partition",
+        "fixed",
+        "",
+        "how friction heat is shared with the runway",
+        choices=("fixed", "effusivity", "contact"),
+        static=True,
+    )
+    radius_model: str = _param(
+        "tyre.radius_model",
+        "deflected",
+        "",
+        "rolling radius: R - delta/3 (`deflected`) or R (`rigid`)",
+        choices=("deflected", "rigid"),
+        static=True,
+    )
+    dt: float = _param(
+        "numerics.dt", 1e-5, "s", "mechanical time step", 0.0, 1e-3, lo_open=True, static=True
+    )
+    thermal_every: int = _param(
+        "numerics.thermal_every",
+        10,
+        "-",
+        "mechanical steps per thermal step",
+        1,
+        1000,
+        integer=True,
+        static=True,
+    )
+    n_theta: int = _param(
+        "numerics.n_theta",
+        256,
+        "-",
+        "tread columns around the circumference",
+        8,
+        8192,
+        integer=True,
+        static=True,
+    )
+    n_z: int = _param(
+        "numerics.n_z", 16, "-", "tread cells in depth", 2, 256, integer=True, static=True
+    )
+    depth: float = _param(
+        "numerics.depth",
+        4e-3,
+        "m",
+        "depth of the tread grid (>= thermal.report_depth)",
+        0.0,
+        0.1,
+        lo_open=True,
+        static=True,
+    )
+    dz0: float = _param(
+        "numerics.dz0",
+        1e-5,
+        "m",
+        "thickness of the surface cell",
+        0.0,
+        1e-3,
+        lo_open=True,
+        static=True,
+    )
+    t_end: float = _param(
+        "numerics.t_end",
+        0.2,
+        "s",
+        "simulated time after first contact",
+        0.0,
+        10.0,
+        lo_open=True,
+        static=True,
+    )
+    peak_sharpness: float = _param(
+        "numerics.peak_sharpness",
+        1.0,
+        "K",
+        "temperature scale of the smooth peak (gradients)",
+        0.0,
+        100.0,
+        lo_open=True,
+        static=True,
+    )
+    slip_sharpness: float = _param(
+        "numerics.slip_sharpness",
+        2e-3,
+        "-",
+        "slip-ratio scale of the smooth skid time",
+        0.0,
+        1.0,
+        lo_open=True,
+        static=True,
+    )
+
+    @property
+    def n_mech(self) -> int:
+        """Mechanical steps per thermal step (alias of ``thermal_every``)."""
+        return self.thermal_every
+
+    @property
+    def n_thermal(self) -> int:
+        """Number of thermal steps in ``t_end`` (validated to be a whole number)."""
+        return round(self.t_end / (self.dt * self.thermal_every))
+
+    @property
+    def dt_thermal(self) -> float:
+        return self.dt * self.thermal_every
+
+
+# --- registry ------------------------------------------------------------------------------------
+
+_GROUPS = {
+    "landing": Landing,
+    "gear": Gear,
+    "tyre": Tyre,
+    "friction": Friction,
+    "thermal": Thermal,
+    "wear": Wear,
+}
+
+
+def _specs(cls) -> dict[str, tuple[str, Spec]]:
+    return {f.metadata["spec"].name: (f.name, f.metadata["spec"]) for f in dataclasses.fields(cls)}
+
+
+#: dotted name -> (group attribute in Params or None for Config, field name, Spec)
+REGISTRY: dict[str, tuple[str | None, str, Spec]] = {}
+for _group, _cls in _GROUPS.items():
+    for _name, (_field, _spec) in _specs(_cls).items():
+        REGISTRY[_name] = (_group, _field, _spec)
+for _name, (_field, _spec) in _specs(Config).items():
+    REGISTRY[_name] = (None, _field, _spec)
+
+#: scenario inputs of MODEL.md section 2 that are not numbers
+SURFACE_SPEC = Spec(
+    "surface",
+    "dry_concrete",
+    "",
+    "named runway surface (friction constants and runway material)",
+)
+
+#: the traced parameters that default to the row's surface when not set explicitly
+SURFACE_DERIVED = (
+    "friction.c1",
+    "friction.c2",
+    "friction.c3",
+    "thermal.runway_conductivity",
+    "thermal.runway_density",
+    "thermal.runway_specific_heat",
+)
+
+TRACED_NAMES = tuple(n for n, (g, _, _) in REGISTRY.items() if g is not None)
+STATIC_NAMES = tuple(n for n, (g, _, _) in REGISTRY.items() if g is None)
+INPUT_NAMES = tuple(_specs(Landing)) + ("surface",)
+
+
+def params_from_flat(values: dict[str, Any]) -> Params:
+    """Build :class:`Params` from a mapping of every traced dotted name to a value or array."""
+    groups: dict[str, dict[str, Any]] = {g: {} for g in _GROUPS}
+    for name in TRACED_NAMES:
+        group, field, _ = REGISTRY[name]
+        groups[group][field] = values[name]
+    return Params(**{g: _GROUPS[g](**kw) for g, kw in groups.items()})
+
+
+def params_to_flat(params: Params) -> dict[str, Any]:
+    """Inverse of :func:`params_from_flat`: dotted name -> leaf."""
+    out = {}
+    for name in TRACED_NAMES:
+        group, field, _ = REGISTRY[name]
+        out[name] = getattr(getattr(params, group), field)
+    return out
+
+
+def config_from_flat(values: dict[str, Any]) -> Config:
+    """Build :class:`Config` from a mapping of static dotted names (missing ones default)."""
+    kwargs = {}
+    for name, value in values.items():
+        _, field, spec = REGISTRY[name]
+        kwargs[field] = int(value) if spec.integer else value
+    return Config(**kwargs)
+
+
+def config_to_flat(config: Config) -> dict[str, Any]:
+    return {name: getattr(config, REGISTRY[name][1]) for name in STATIC_NAMES}

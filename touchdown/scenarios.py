@@ -1,0 +1,266 @@
+"""From user input to a validated design table: presets, parameter files, overrides, rows.
+
+Every value of every row is checked against its parameter's allowed range here, before any
+computation, and a bad one raises :class:`InputError` naming the parameter, the value and the range.
+
+Resolution order for a parameter (later wins): the built-in default (the 747-400 physical
+estimate), the preset, the parameter file, the overrides, the row's own column. Parameters listed
+in :data:`touchdown.params.SURFACE_DERIVED` take the row's surface value unless one of those layers
+sets them.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Iterable, Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from touchdown import thermal
+from touchdown.params import (
+    REGISTRY,
+    STATIC_NAMES,
+    SURFACE_DERIVED,
+    SURFACE_SPEC,
+    TRACED_NAMES,
+    config_from_flat,
+)
+from touchdown.surfaces import SURFACES, surface_values
+
+
+class InputError(ValueError):
+    """Bad user input: the message names the parameter, the value and what is allowed."""
+
+
+def known_names() -> tuple[str, ...]:
+    return tuple(REGISTRY) + ("surface",)
+
+
+def check_name(name: str, where: str = "") -> None:
+    """Raise :class:`InputError` for an unknown parameter name, suggesting close ones."""
+    if name in REGISTRY or name == "surface":
+        return
+    import difflib
+
+    close = difflib.get_close_matches(name, known_names(), n=3)
+    hint = f" (did you mean {', '.join(close)}?)" if close else ""
+    raise InputError(f"{where}unknown parameter {name!r}{hint}; see `docs/model.md` for the list")
+
+
+def check_value(name: str, value: Any, where: str = "") -> None:
+    """Raise :class:`InputError` if ``value`` is not allowed for parameter ``name``."""
+    check_name(name, where)
+    if name == "surface":
+        if value not in SURFACES:
+            raise InputError(
+                f"{where}surface = {value!r} is not allowed: must be one of {', '.join(SURFACES)}"
+            )
+        return
+    problem = REGISTRY[name][2].check(value)
+    if problem:
+        raise InputError(where + problem)
+
+
+# --- presets and parameter files ---------------------------------------------------------------
+
+PRESET_ALIASES = {"default": "b747-400"}
+
+
+def preset_names() -> tuple[str, ...]:
+    files = resources.files("touchdown") / "presets"
+    names = sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
+    return tuple(names) + tuple(PRESET_ALIASES)
+
+
+def load_preset(name: str) -> dict[str, Any]:
+    """Values of a named preset (dotted name -> value)."""
+    real = PRESET_ALIASES.get(name, name)
+    path = resources.files("touchdown") / "presets" / f"{real}.toml"
+    if not path.is_file():
+        raise InputError(
+            f"preset = {name!r} is not known: must be one of {', '.join(preset_names())}"
+        )
+    return _flatten_toml(tomllib.loads(path.read_text()), f"preset {name!r}: ")
+
+
+def load_param_file(path: str | Path) -> dict[str, Any]:
+    """Values of a TOML parameter file: top-level scenario inputs and ``[group]`` tables of the
+    dotted names (``[gear] wheel_mass = 184.4``). ``[meta]`` is ignored (fit records)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"parameter file {str(path)!r} does not exist") from None
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"parameter file {str(path)!r} is not valid TOML: {err}") from None
+    return _flatten_toml(data, f"{path}: ")
+
+
+def _flatten_toml(data: Mapping[str, Any], where: str) -> dict[str, Any]:
+    flat: dict[str, Any] = {}
+    for key, value in data.items():
+        if key == "meta":
+            continue
+        if isinstance(value, Mapping):
+            for sub, inner in value.items():
+                flat[f"{key}.{sub}"] = inner
+        else:
+            flat[key] = value
+    for name, value in flat.items():
+        check_value(name, value, where)
+    return flat
+
+
+# --- the table -----------------------------------------------------------------------------------
+
+
+def _rows(scenarios: Any) -> pd.DataFrame:
+    if scenarios is None:
+        return pd.DataFrame([{}])
+    if isinstance(scenarios, pd.DataFrame):
+        return scenarios.reset_index(drop=True)
+    if isinstance(scenarios, Mapping):
+        if any(isinstance(v, (list, tuple, np.ndarray)) for v in scenarios.values()):
+            return pd.DataFrame(dict(scenarios))
+        return pd.DataFrame([dict(scenarios)])
+    if isinstance(scenarios, Iterable):
+        rows = list(scenarios)
+        if not rows:
+            raise InputError("scenarios is empty: give at least one row")
+        return pd.DataFrame([dict(r) for r in rows])
+    raise InputError(
+        f"scenarios = {type(scenarios).__name__} is not allowed: must be a DataFrame, a mapping or "
+        "a sequence of mappings"
+    )
+
+
+def build_table(
+    scenarios: Any = None,
+    *,
+    preset: str = "default",
+    params: str | Path | Mapping[str, Any] | None = None,
+    overrides: Mapping[str, Any] | None = None,
+) -> pd.DataFrame:
+    """Resolve every parameter of every row into one validated table.
+
+    Args:
+        scenarios: a DataFrame, a sequence of mappings or one mapping whose keys are scenario
+            inputs (``speed``, ``sink_rate``, ...) or dotted parameter names; None for one row
+            of defaults.
+        preset: name of a shipped preset (``default``).
+        params: a TOML parameter file, or a mapping of dotted names.
+        overrides: dotted name -> value applied to every row (the CLI's ``--set``).
+
+    Returns:
+        DataFrame with one column per parameter name (traced, static and ``surface``) and a
+        boolean attribute ``table.attrs["set"]`` listing the names given explicitly.
+    """
+    rows = _rows(scenarios)
+    for name in rows.columns:
+        check_name(name, "scenario column: ")
+    layers: list[tuple[str, Mapping[str, Any]]] = [(f"preset {preset!r}: ", load_preset(preset))]
+    if params is not None:
+        values = load_param_file(params) if isinstance(params, (str, Path)) else dict(params)
+        layers.append(("params: ", values))
+    if overrides:
+        layers.append(("override: ", dict(overrides)))
+    base: dict[str, Any] = {name: spec.default for name, (_, _, spec) in REGISTRY.items()}
+    base["surface"] = SURFACE_SPEC.default
+    explicit: set[str] = set()
+    for where, values in layers:
+        for name, value in values.items():
+            check_value(name, value, where)
+            base[name] = value
+            explicit.add(name)
+
+    table = pd.DataFrame(index=rows.index)
+    for name in ("surface",) + TRACED_NAMES + STATIC_NAMES:
+        if name in rows.columns:
+            table[name] = rows[name].to_numpy()
+        else:
+            table[name] = [base[name]] * len(rows)
+    for i, surface in enumerate(table["surface"]):
+        check_value("surface", surface, f"row {i}: ")
+    derived = [n for n in SURFACE_DERIVED if n not in explicit and n not in rows.columns]
+    if derived:
+        implied = pd.DataFrame([surface_values(s) for s in table["surface"]], index=table.index)
+        for name in derived:
+            table[name] = implied[name]
+    for name in TRACED_NAMES + STATIC_NAMES:
+        column = table[name]
+        for i, value in enumerate(column.to_numpy()):
+            check_value(name, _plain(value), f"row {i}: ")
+        if REGISTRY[name][2].choices is None:
+            table[name] = column.astype(float)
+    _check_grid(table)
+    table.attrs["set"] = sorted(explicit | set(rows.columns))
+    return table
+
+
+def _plain(value: Any) -> Any:
+    return value.item() if isinstance(value, np.generic) else value
+
+
+def _check_grid(table: pd.DataFrame) -> None:
+    """Grid-level consistency that no single range can say: whole step counts, a grid deep
+    enough for the reported temperature."""
+    for i, row in table[list(STATIC_NAMES)].drop_duplicates().iterrows():
+        config = config_from_flat(row.to_dict())
+        n = config.t_end / config.dt_thermal
+        if abs(n - round(n)) > 1e-6 * max(n, 1.0) or round(n) < 1:
+            raise InputError(
+                f"row {i}: numerics.t_end = {config.t_end:g} s is not a whole number of thermal "
+                f"steps (numerics.dt * numerics.thermal_every = {config.dt_thermal:g} s): "
+                "must be a positive multiple of it"
+            )
+        try:
+            thermal.depth_cells(config.n_z, config.depth, config.dz0)
+        except ValueError as err:
+            raise InputError(f"row {i}: {err}") from None
+    too_shallow = table["thermal.report_depth"] > table["numerics.depth"]
+    if too_shallow.any():
+        i = int(np.flatnonzero(too_shallow)[0])
+        depth, grid = table["thermal.report_depth"].iloc[i], table["numerics.depth"].iloc[i]
+        raise InputError(
+            f"row {i}: thermal.report_depth = {depth:g} m is deeper than the grid: "
+            f"must be <= numerics.depth = {grid:g} m"
+        )
+
+
+def thermal_step_limit(table: pd.DataFrame) -> np.ndarray:
+    """Largest stable thermal step [s] of each row (see :func:`thermal.stable_thermal_step`)."""
+    limits = np.empty(len(table))
+    for _, group in table.groupby(["numerics.n_z", "numerics.depth", "numerics.dz0"]):
+        n_z, depth, dz0 = group.iloc[0][["numerics.n_z", "numerics.depth", "numerics.dz0"]]
+        cells = thermal.depth_cells(int(n_z), float(depth), float(dz0))
+        limits[group.index.to_numpy()] = thermal.stable_thermal_step(
+            cells,
+            group["thermal.tread_conductivity"].to_numpy(),
+            group["thermal.tread_density"].to_numpy(),
+            group["thermal.tread_specific_heat"].to_numpy(),
+            group["thermal.h_air"].to_numpy(),
+        )
+    return limits
+
+
+def unstable_rows(table: pd.DataFrame) -> np.ndarray:
+    """Boolean mask of rows whose thermal step exceeds the explicit stability limit."""
+    step = table["numerics.dt"].to_numpy() * table["numerics.thermal_every"].to_numpy()
+    return step > thermal_step_limit(table) * (1 + 1e-12)
+
+
+def stability_error(table: pd.DataFrame, mask: np.ndarray) -> str:
+    i = int(np.flatnonzero(mask)[0])
+    row = table.iloc[i]
+    limit = thermal_step_limit(table.iloc[[i]].reset_index(drop=True))[0]
+    step = row["numerics.dt"] * row["numerics.thermal_every"]
+    return (
+        f"row {i}: thermal step numerics.dt * numerics.thermal_every = {step:g} s is unstable for "
+        f"the tread grid (numerics.n_z = {int(row['numerics.n_z'])}, numerics.dz0 = "
+        f"{row['numerics.dz0']:g} m, numerics.depth = {row['numerics.depth']:g} m): must be <= "
+        f"{limit:.4g} s ({int(mask.sum())} of {len(mask)} rows affected)"
+    )

@@ -1,0 +1,354 @@
+"""One touchdown as a fixed-length scan: gear, spin, heat, wear, and the metrics of MODEL.md
+section 10.
+
+Data flow: ``Params`` -> initial ``State`` -> ``thermal_every`` mechanical steps (inner scan)
+-> one tread-stencil step (outer scan, checkpointed in blocks) -> metrics. Everything here is for a
+single scenario; batching is one ``vmap`` in :mod:`touchdown.batch`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+from jax import lax
+
+from touchdown import thermal, wear
+from touchdown._smooth import safe_divide
+from touchdown.friction import spin_step
+from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
+from touchdown.params import Config, Params
+from touchdown.tyre import band_width, contact_patch, rolling_radius
+
+#: slip-ratio thresholds of the skid metrics (MODEL.md section 10)
+FULL_SKID_SLIP = 0.95
+SETTLED_SLIP = 0.02
+
+#: status codes of the kernel; the host maps them to names
+STATUS_NAMES = ("ok", "unstable", "nan", "not_settled")
+OK, UNSTABLE, NAN, NOT_SETTLED = range(4)
+
+#: metrics of MODEL.md section 10 (numeric part), in output order
+METRICS = (
+    "peak_temp_c",
+    "peak_surface_temp_c",
+    "time_of_peak_temp_s",
+    "full_skid_time_s",
+    "full_skid_distance_m",
+    "skid_time_s",
+    "skid_distance_m",
+    "slip_distance_m",
+    "max_omega_rad_s",
+    "min_omega_rad_s",
+    "max_slip",
+    "peak_load_n",
+    "time_of_peak_load_s",
+    "friction_energy_j",
+    "tread_energy_j",
+    "wear_g",
+    "peak_wear_rate_g_s",
+)
+#: smooth variants for gradients and diagnostics beside the exact metrics
+EXTRA_METRICS = (
+    "smooth_peak_temp_c",
+    "smooth_skid_time_s",
+    "final_omega_rad_s",
+    "final_slip",
+    "tread_heat_stored_j",
+    "convection_loss_j",
+)
+
+
+@jax.tree_util.register_dataclass
+@dataclass(frozen=True)
+class State:
+    """Carry of the scan: mechanics, tread field and running summaries (dicts of scalars)."""
+
+    gear: GearState
+    rotation: Any  # wheel angle phi [rad]
+    omega: Any  # wheel speed [rad/s]
+    temperature: Any  # tread field [degC], (n_theta, n_z)
+    mech: dict  # running mechanical summaries
+    heat: dict  # running thermal and wear summaries
+
+
+def slip_ratio(omega, axle, params: Params, config: Config):
+    """lambda = |v - r_e omega| / v."""
+    speed = params.landing.speed
+    return jnp.abs(speed - rolling_radius(axle, params, config) * omega) / speed
+
+
+def _crossing_time(t_prev, dt, before, after, level):
+    """Time where a linear interpolation from ``before`` to ``after`` passes ``level``."""
+    return t_prev + dt * safe_divide(before - level, before - after)
+
+
+def _initial_state(params: Params, config: Config, cells) -> State:
+    landing = params.landing
+    zero = 0.0 * landing.speed
+    gear0 = initial_gear_state(params)
+    omega0 = landing.prespin * landing.speed / params.tyre.radius
+    slip0 = slip_ratio(omega0, gear0.axle, params, config)
+    temperature = jnp.full((config.n_theta, cells.shape[0]), landing.t_tread0, dtype=zero.dtype)
+    mech = {
+        "step": jnp.zeros((), jnp.int32),
+        "slip": slip0,
+        "peak_load": zero,
+        "time_of_peak_load": zero,
+        "max_omega": omega0,
+        "min_omega": omega0,
+        "max_slip": slip0,
+        "full_skid_time": jnp.where(slip0 < FULL_SKID_SLIP, zero, jnp.nan),
+        "skid_time": zero,
+        "smooth_skid_time": zero,
+        "slip_distance": zero,
+        "friction_energy": zero,
+        "bounced": jnp.zeros((), bool),
+        # sums over the current thermal step, reset by the thermal update
+        "heat_in": zero,
+        "area_dt": zero,
+        "length_dt": zero,
+        "rotation_dt": zero,
+        "slip_work": zero,
+    }
+    heat = {
+        "peak_temp": landing.t_tread0,
+        "time_of_peak_temp": zero,
+        "peak_surface_temp": landing.t_tread0,
+        "smooth_peak_max": landing.t_tread0,  # running log-sum-exp: max and scaled sum
+        "smooth_peak_sum": zero,
+        "hot_temp": landing.t_tread0,
+        "tread_energy": zero,
+        "convection_loss": zero,
+        "wear": zero,
+        "peak_wear_rate": zero,
+        "flux": zero,
+        "friction_force": zero,
+    }
+    return State(gear0, zero, omega0, temperature, mech, heat)
+
+
+def _mechanical_step(state: State, params: Params, config: Config) -> State:
+    """One dt of gear, spin and slip; accumulates the mechanical metrics and the heat input."""
+    dt = config.dt
+    m = state.mech
+    speed = params.landing.speed
+    time = m["step"].astype(speed.dtype) * dt
+    gear_new, load = gear_step(state.gear, params, dt)
+    radius = rolling_radius(state.gear.axle, params, config)
+    omega_new, friction_force = spin_step(
+        state.omega, load, radius, params, config, dt, params.landing.spin_torque
+    )
+    omega_mid = 0.5 * (state.omega + omega_new)
+    slip_speed_mid = speed - radius * omega_mid
+    # F_x times the mid-step slip speed makes the discrete friction work obey the energy theorem
+    power = friction_force * slip_speed_mid
+    area, _, length = contact_patch(load, params)
+    slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
+    full_skid_now = (m["slip"] >= FULL_SKID_SLIP) & (slip_new < FULL_SKID_SLIP)
+    settles_now = (m["slip"] >= SETTLED_SLIP) & (slip_new < SETTLED_SLIP)
+    sharp = config.slip_sharpness
+    mech = {
+        "step": m["step"] + 1,
+        "slip": slip_new,
+        "peak_load": jnp.maximum(m["peak_load"], load),
+        "time_of_peak_load": jnp.where(load > m["peak_load"], time, m["time_of_peak_load"]),
+        "max_omega": jnp.maximum(m["max_omega"], omega_new),
+        "min_omega": jnp.minimum(m["min_omega"], omega_new),
+        "max_slip": jnp.maximum(m["max_slip"], slip_new),
+        "full_skid_time": jnp.where(
+            jnp.isnan(m["full_skid_time"]) & full_skid_now,
+            _crossing_time(time, dt, m["slip"], slip_new, FULL_SKID_SLIP),
+            m["full_skid_time"],
+        ),
+        "skid_time": jnp.where(
+            settles_now,
+            _crossing_time(time, dt, m["slip"], slip_new, SETTLED_SLIP),
+            m["skid_time"],
+        ),
+        "smooth_skid_time": m["smooth_skid_time"]
+        + dt * jax.nn.sigmoid((slip_new - SETTLED_SLIP) / sharp),
+        "slip_distance": m["slip_distance"] + dt * jnp.abs(slip_speed_mid),
+        "friction_energy": m["friction_energy"] + dt * power,
+        "bounced": m["bounced"] | (gear_new.axle <= 0),
+        "heat_in": m["heat_in"] + dt * power,
+        "area_dt": m["area_dt"] + dt * area,
+        "length_dt": m["length_dt"] + dt * length,
+        "rotation_dt": m["rotation_dt"] + dt * (state.rotation + 0.5 * dt * omega_mid),
+        "slip_work": m["slip_work"] + dt * load * jnp.abs(slip_speed_mid),
+    }
+    heat = {**state.heat, "friction_force": friction_force}
+    rotation = state.rotation + dt * omega_mid
+    return State(gear_new, rotation, omega_new, state.temperature, mech, heat)
+
+
+_INTERVAL_KEYS = ("heat_in", "area_dt", "length_dt", "rotation_dt", "slip_work")
+
+
+def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
+    """``thermal_every`` mechanical steps, then one stencil step with the heat they produced."""
+    state = lax.fori_loop(
+        0, config.thermal_every, lambda _, s: _mechanical_step(s, params, config), state
+    )
+    dt = config.dt_thermal
+    m, h = state.mech, state.heat
+    heat_rate = m["heat_in"] / dt  # mean friction power over the step [W]
+    area = m["area_dt"] / dt
+    length = m["length_dt"] / dt
+    rotation = m["rotation_dt"] / dt
+    flux = safe_divide(heat_rate, area)  # mean friction flux over the patch [W/m^2]
+
+    share, covered, arc = thermal.column_weights(rotation, length, params, config.n_theta)
+    strip = band_width(params)
+    # share of each column's strip that the patch covers: its heat A_c o_j / L over arc * b
+    contact_fraction = area * share / (arc * strip)
+    source, uptake = thermal.surface_heating(flux, contact_fraction, length, cells, params, config)
+    temperature, heat_input, convection = thermal.stencil_step(
+        state.temperature, source, uptake, 1.0 - covered, cells, params, dt
+    )
+    column_area = arc * strip
+    surface = thermal.surface_face_temperature(temperature, heat_input - convection, cells, params)
+    reported = thermal.reported_temperature(temperature, cells, params, arc)
+    hottest = jnp.max(reported)
+    t_now = m["step"].astype(rotation.dtype) * config.dt
+
+    wear_step = wear.wear_mass(m["slip_work"], h["hot_temp"], params)
+    sharp = config.peak_sharpness
+    lse_max = jnp.maximum(h["smooth_peak_max"], hottest)
+    lse_sum = h["smooth_peak_sum"] * jnp.exp((h["smooth_peak_max"] - lse_max) / sharp) + jnp.sum(
+        jnp.exp((reported - lse_max) / sharp)
+    )
+    heat = {
+        "peak_temp": jnp.maximum(h["peak_temp"], hottest),
+        "time_of_peak_temp": jnp.where(hottest > h["peak_temp"], t_now, h["time_of_peak_temp"]),
+        "peak_surface_temp": jnp.maximum(h["peak_surface_temp"], jnp.max(surface)),
+        "smooth_peak_max": lse_max,
+        "smooth_peak_sum": lse_sum,
+        "hot_temp": hottest,
+        "tread_energy": h["tread_energy"] + dt * column_area * jnp.sum(heat_input),
+        "convection_loss": h["convection_loss"] + dt * column_area * jnp.sum(convection),
+        "wear": h["wear"] + wear_step,
+        "peak_wear_rate": jnp.maximum(h["peak_wear_rate"], wear_step / dt),
+        "flux": flux,
+        "friction_force": h["friction_force"],
+    }
+    mech = {**m, **{k: 0.0 * m[k] for k in _INTERVAL_KEYS}}
+    return State(state.gear, state.rotation, state.omega, temperature, mech, heat)
+
+
+def _record(state: State, params: Params, config: Config, cells):
+    """A snapshot of the state for time histories."""
+    m, h = state.mech, state.heat
+    radius = rolling_radius(state.gear.axle, params, config)
+    arc = 2.0 * jnp.pi * params.tyre.radius / config.n_theta
+    return {
+        "time_s": m["step"].astype(radius.dtype) * config.dt,
+        "load_n": tyre_load(state.gear, params),
+        "friction_force_n": h["friction_force"],
+        "omega_rad_s": state.omega,
+        "free_rolling_omega_rad_s": params.landing.speed / radius,
+        "slip": m["slip"],
+        "axle_m": state.gear.axle,
+        "body_m": state.gear.body,
+        "friction_flux_w_m2": h["flux"],
+        "friction_energy_j": m["friction_energy"],
+        "tread_energy_j": h["tread_energy"],
+        "wear_g": 1e3 * h["wear"],
+        "reported_temp_c": thermal.reported_temperature(state.temperature, cells, params, arc),
+        "temperature_c": state.temperature,
+    }
+
+
+def block_length(n_steps: int) -> int:
+    """Largest divisor of ``n_steps`` not above sqrt(n_steps): blocks for checkpointing."""
+    best = 1
+    for d in range(1, math.isqrt(n_steps) + 1):
+        if n_steps % d == 0:
+            best = d
+    return best
+
+
+def simulate_scenario(params: Params, config: Config, history_every: int | None = None):
+    """Simulate one touchdown.
+
+    Args:
+        params: traced parameters of one scenario (scalar leaves).
+        config: static configuration.
+        history_every: if given, also return a snapshot every this many thermal steps (must divide
+            the number of thermal steps).
+
+    Returns:
+        (metrics, history): ``metrics`` maps the names in :data:`METRICS` and
+        :data:`EXTRA_METRICS` plus ``bounced`` and ``status`` to scalars; ``history`` maps record
+        names to arrays with a leading time axis, or is None.
+    """
+    dtype = jnp.result_type(params.landing.speed)
+    cells = jnp.asarray(thermal.depth_cells(config.n_z, config.depth, config.dz0), dtype=dtype)
+    state = _initial_state(params, config, cells)
+    n_steps = config.n_thermal
+    per_block = history_every or block_length(n_steps)
+    n_blocks = n_steps // per_block
+
+    # checkpointing: reverse mode stores one carry per block and per step of one block
+    step = jax.checkpoint(lambda s: _thermal_step(s, params, config, cells))
+
+    @jax.checkpoint
+    def block(s):
+        return lax.fori_loop(0, per_block, lambda _, x: step(x), s)
+
+    def body(s, _):
+        s = block(s)
+        return s, (_record(s, params, config, cells) if history_every else None)
+
+    state, history = lax.scan(body, state, None, length=n_blocks)
+    if history_every:
+        first = _record(_initial_state(params, config, cells), params, config, cells)
+        history = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, history)
+    return _metrics(state, params, config, cells), history
+
+
+def _metrics(state: State, params: Params, config: Config, cells) -> dict:
+    m, h = state.mech, state.heat
+    speed = params.landing.speed
+    settled = m["slip"] < SETTLED_SLIP
+    skid_time = jnp.where(settled, m["skid_time"], jnp.nan)
+    capacity = params.thermal.tread_density * params.thermal.tread_specific_heat * cells
+    arc = 2.0 * jnp.pi * params.tyre.radius / config.n_theta
+    stored = (
+        arc * band_width(params) * jnp.sum((state.temperature - params.landing.t_tread0) * capacity)
+    )
+    out = {
+        "peak_temp_c": h["peak_temp"],
+        "peak_surface_temp_c": h["peak_surface_temp"],
+        "time_of_peak_temp_s": h["time_of_peak_temp"],
+        "full_skid_time_s": m["full_skid_time"],
+        "full_skid_distance_m": speed * m["full_skid_time"],
+        "skid_time_s": skid_time,
+        "skid_distance_m": speed * skid_time,
+        "slip_distance_m": m["slip_distance"],
+        "max_omega_rad_s": m["max_omega"],
+        "min_omega_rad_s": m["min_omega"],
+        "max_slip": m["max_slip"],
+        "peak_load_n": m["peak_load"],
+        "time_of_peak_load_s": m["time_of_peak_load"],
+        "friction_energy_j": m["friction_energy"],
+        "tread_energy_j": h["tread_energy"],
+        "wear_g": 1e3 * h["wear"],
+        "peak_wear_rate_g_s": 1e3 * h["peak_wear_rate"],
+        "smooth_peak_temp_c": h["smooth_peak_max"]
+        + config.peak_sharpness * jnp.log(h["smooth_peak_sum"]),
+        "smooth_skid_time_s": m["smooth_skid_time"],
+        "final_omega_rad_s": state.omega,
+        "final_slip": m["slip"],
+        "tread_heat_stored_j": stored,
+        "convection_loss_j": h["convection_loss"],
+        "bounced": m["bounced"],
+    }
+    finite = jnp.isfinite(state.omega) & jnp.all(jnp.isfinite(state.temperature))
+    finite &= jnp.isfinite(m["friction_energy"]) & jnp.isfinite(h["wear"])
+    status = jnp.where(finite, jnp.where(settled, OK, NOT_SETTLED), NAN)
+    out["status"] = status.astype(jnp.int32)
+    return out

@@ -1,0 +1,194 @@
+"""Tread temperature: a graded depth grid attached to the tread, the explicit finite-volume
+stencil, heat partition with the runway, and the reported temperature (MODEL.md section 8).
+
+The grid has ``n_theta`` columns around the circumference (each an arc R dtheta long and a strip
+``b`` wide) and ``n_z`` cells in depth, graded geometrically from ``dz0`` at the surface to
+``depth``, adiabatic at the bottom. Temperatures are in degC (the heat equation is linear, so the
+offset from kelvin does not matter).
+"""
+
+from __future__ import annotations
+
+import math
+
+import jax.numpy as jnp
+import numpy as np
+
+from touchdown._smooth import safe_divide, safe_sqrt
+from touchdown.params import Config, Params
+
+# --- grid (static, host side) ---------------------------------------------------------------------
+
+
+def depth_cells(n_z: int, depth: float, dz0: float) -> np.ndarray:
+    """Cell thicknesses [m], shape (n_z,): dz0 * r**i summing to ``depth`` (r >= 1 by bisection)."""
+    if n_z * dz0 > depth * (1 + 1e-12):
+        raise ValueError(
+            f"numerics.depth = {depth:g} m is thinner than numerics.n_z * numerics.dz0 = "
+            f"{n_z * dz0:g} m: must be at least that for a grid graded from the surface"
+        )
+    target = depth / dz0
+
+    def total(r: float) -> float:
+        return float(n_z) if r == 1.0 else (r**n_z - 1.0) / (r - 1.0)
+
+    lo, hi = 1.0, 2.0
+    while total(hi) < target:
+        hi *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if total(mid) < target else (lo, mid)
+    ratio = 0.5 * (lo + hi)
+    cells = dz0 * ratio ** np.arange(n_z)
+    return cells * (depth / cells.sum())
+
+
+def stable_thermal_step(cells: np.ndarray, conductivity, density, specific_heat, h_air):
+    """Largest explicit thermal step [s] that keeps the stencil monotone, per row.
+
+    The explicit update of cell i is a convex combination of old values when
+    dt <= C_i / (sum of the conductances around i) (C_i = rho c dz_i per unit area); the surface
+    cell adds the air-convection conductance. The runway contact conductance of the `contact`
+    partition is treated implicitly and does not enter. Arguments broadcast over rows.
+    """
+    conductivity = np.asarray(conductivity, dtype=float)[..., None]
+    capacity = np.asarray(density, dtype=float)[..., None] * np.asarray(specific_heat)[..., None]
+    capacity = capacity * cells
+    link = conductivity / (0.5 * (cells[:-1] + cells[1:]))
+    around = np.zeros(np.broadcast_shapes(link.shape[:-1] + (cells.size,)))
+    around[..., :-1] += link
+    around[..., 1:] += link
+    around[..., 0] += np.asarray(h_air, dtype=float)
+    return np.min(capacity / around, axis=-1)
+
+
+# --- patch and column geometry -----------------------------------------------------------------
+
+
+def patch_overlap(rotation, patch_length, radius, n_theta: int):
+    """Overlap o_j [m] of each tread column with the contact patch, shape (n_theta,).
+
+    Column j spans the arc [R (theta_j + phi), R (theta_j + phi) + R dtheta] measured from the
+    bottom of the wheel; the patch spans [-L/2, L/2] under the axle. o_j is continuous in phi and
+    sums to L while L is shorter than half the circumference (L is clamped there).
+    """
+    circumference = 2.0 * jnp.pi * radius
+    arc = circumference / n_theta
+    half = 0.5 * jnp.minimum(patch_length, 0.5 * circumference)
+    start = radius * rotation + arc * jnp.arange(n_theta, dtype=arc.dtype)
+    start = jnp.mod(start + 0.5 * circumference, circumference) - 0.5 * circumference
+    overlap = jnp.minimum(start + arc, half) - jnp.maximum(start, -half)
+    return jnp.maximum(overlap, 0.0)
+
+
+def circular_window_mean(values, half_width):
+    """Mean of a piecewise-constant periodic profile over a window centred on each column.
+
+    ``values`` shape (n,) are column values; the window for column j spans
+    [j + 1/2 - half_width, j + 1/2 + half_width] in column units, partial columns weighted by
+    overlap. Differentiable in ``half_width``.
+    """
+    n = values.shape[-1]
+    cumulative = jnp.concatenate([jnp.zeros_like(values[:1]), jnp.cumsum(values)])
+    total = cumulative[-1]
+    centre = jnp.arange(n, dtype=values.dtype) + 0.5
+
+    def integral(x):
+        whole = jnp.floor(x)
+        frac = x - whole
+        turns = jnp.floor(whole / n)
+        index = (whole - turns * n).astype(jnp.int32)
+        return turns * total + cumulative[index] + frac * values[index]
+
+    upper = integral(centre + half_width)
+    lower = integral(centre - half_width)
+    return (upper - lower) / (2.0 * half_width)
+
+
+def depth_weights(cells, report_depth):
+    """Weights (n_z,) of the volume mean over [0, d_rep]; partial cells by overlap; sum to 1."""
+    tops = jnp.concatenate([jnp.zeros_like(cells[:1]), jnp.cumsum(cells)[:-1]])
+    return jnp.clip(report_depth - tops, 0.0, cells) / report_depth
+
+
+def reported_temperature(temperature, cells, params: Params, arc):
+    """T_rep [degC] per column, shape (n_theta,): volume mean d_rep deep and l_rep long."""
+    column_mean = temperature @ depth_weights(cells, params.thermal.report_depth)
+    half_width = 0.5 * params.thermal.report_length / arc
+    return circular_window_mean(column_mean, half_width)
+
+
+# --- heat partition and the stencil -------------------------------------------------------------
+
+
+def effusivity(conductivity, density, specific_heat):
+    """Thermal effusivity e = sqrt(k rho c) [J/(m^2 K s^0.5)]."""
+    return jnp.sqrt(conductivity * density * specific_heat)
+
+
+def surface_heating(flux, contact_fraction, patch_length, cells, params: Params, config: Config):
+    """Linearised heat input at the surface face of each column.
+
+    The areal flux into column j's face is ``source - uptake * T_1_new`` [W/m^2], where
+    ``contact_fraction`` (n_theta,) is the share of the column's area under the patch and
+    ``flux`` [W/m^2] the mean friction flux over the patch.
+
+    - fixed: q_tread = eta q; effusivity: eta = e_t / (e_t + e_r); uptake = 0.
+    - contact: the runway is a sink at t_runway through h_r = (sqrt(pi)/2) e_r / sqrt(L / v),
+      in series with the half surface cell (T_s = T_1 + q dz_1 / (2k)), taken implicitly in T_1.
+    """
+    th = params.thermal
+    if config.partition == "fixed":
+        return contact_fraction * th.eta * flux, 0.0 * contact_fraction
+    runway_e = effusivity(th.runway_conductivity, th.runway_density, th.runway_specific_heat)
+    if config.partition == "effusivity":
+        tread_e = effusivity(th.tread_conductivity, th.tread_density, th.tread_specific_heat)
+        return contact_fraction * flux * tread_e / (tread_e + runway_e), 0.0 * contact_fraction
+    dwell = patch_length / params.landing.speed
+    runway_resistance = safe_sqrt(dwell) / (0.5 * math.sqrt(math.pi) * runway_e)  # 1 / h_r
+    half_cell = cells[0] / (2.0 * th.tread_conductivity)
+    conductance = 1.0 / (runway_resistance + half_cell)
+    source = contact_fraction * conductance * (flux * runway_resistance + params.landing.t_runway)
+    return source, contact_fraction * conductance
+
+
+def stencil_step(temperature, source, uptake, air_fraction, cells, params: Params, dt):
+    """One explicit finite-volume step of the tread grid.
+
+    Args:
+        temperature: [degC], shape (n_theta, n_z).
+        source, uptake: surface heat input ``source - uptake * T_1_new`` [W/m^2], (n_theta,).
+        air_fraction: share of each column's area exposed to air, (n_theta,).
+        cells: cell thicknesses [m], (n_z,).
+        dt: thermal step [s].
+
+    Returns:
+        (new temperature, net areal heat input into the tread through the surface [W/m^2] split as
+        (friction/runway input, convection loss), each (n_theta,)).
+    """
+    th = params.thermal
+    capacity = th.tread_density * th.tread_specific_heat * cells
+    link = th.tread_conductivity / (0.5 * (cells[:-1] + cells[1:]))
+    down = link * (temperature[:, :-1] - temperature[:, 1:])
+    zero = jnp.zeros_like(temperature[:, :1])
+    into_cell = jnp.concatenate([zero, down], axis=1) - jnp.concatenate([down, zero], axis=1)
+    convection = th.h_air * air_fraction * (temperature[:, 0] - params.landing.t_air)
+    explicit = temperature + dt * into_cell / capacity
+    top = (explicit[:, 0] + dt * (source - convection) / capacity[0]) / (
+        1.0 + dt * uptake / capacity[0]
+    )
+    heat_input = source - uptake * top
+    return explicit.at[:, 0].set(top), heat_input, convection
+
+
+def surface_face_temperature(temperature, net_flux, cells, params: Params):
+    """Resolved surface temperature T_1 + q dz_1 / (2k) [degC], (n_theta,)."""
+    return temperature[:, 0] + net_flux * cells[0] / (2.0 * params.thermal.tread_conductivity)
+
+
+def column_weights(rotation, patch_length, params: Params, n_theta: int):
+    """Share of the patch heat each column takes, o_j / L (sums to 1), and o_j / (R dtheta)."""
+    radius = params.tyre.radius
+    arc = 2.0 * jnp.pi * radius / n_theta
+    overlap = patch_overlap(rotation, patch_length, radius, n_theta)
+    return safe_divide(overlap, jnp.sum(overlap)), overlap / arc, arc

@@ -1,0 +1,50 @@
+"""Tyre geometry: rolling radius and contact patch (MODEL.md section 5)."""
+
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+from touchdown._smooth import safe_sqrt
+from touchdown.params import Config, Params
+
+G = 9.81  # gravitational acceleration [m/s^2]
+
+
+def rolling_radius(deflection, params: Params, config: Config):
+    """Effective rolling radius r_e [m] for tyre deflection ``deflection`` [m].
+
+    ``deflected``: r_e = R - delta/3 (Benjamin & Dexter's linearisation); ``rigid``: r_e = R.
+    """
+    radius = params.tyre.radius
+    if config.radius_model == "rigid":
+        return radius + 0.0 * deflection
+    return radius - jnp.maximum(deflection, 0.0) / 3.0
+
+
+def contact_patch(load, params: Params):
+    """Contact area A_c [m^2], footprint width W [m] and length L [m] for vertical load [N].
+
+    A_c = F_R / p; the footprint is an ellipse of length/width ratio ``tyre.footprint_ratio``
+    whose width is capped at the tyre width; L = 4 A_c / (pi W). All three vanish with the load.
+    """
+    area = jnp.maximum(load, 0.0) / params.landing.inflation_pressure
+    ratio = params.tyre.footprint_ratio
+    free_width = safe_sqrt(4.0 * area / (jnp.pi * ratio))
+    capped = free_width > params.tyre.width
+    width = jnp.where(capped, params.tyre.width, free_width)
+    length = jnp.where(capped, 4.0 * area / (jnp.pi * params.tyre.width), ratio * free_width)
+    return area, width, length
+
+
+def static_load(params: Params):
+    """Vertical tyre load at rest [N]: (m (1 - lift) + m_w) g."""
+    mass = params.landing.mass * (1.0 - params.gear.lift_fraction) + params.gear.wheel_mass
+    return mass * G
+
+
+def band_width(params: Params):
+    """Strip width b [m] each tread column stands for: ``thermal.band_width`` or, when that is 0,
+    the static footprint width."""
+    _, static_width, _ = contact_patch(static_load(params), params)
+    chosen = params.thermal.band_width
+    return jnp.where(chosen > 0, chosen, static_width)
