@@ -45,7 +45,7 @@ TABLE_COLUMNS = (
 
 class _Parser(argparse.ArgumentParser):
     def error(self, message: str):  # one line, exit 2, like InputError
-        self.exit(2, f"{self.prog}: error: {message}\n")
+        self.exit(2, f"touchdown: error: {message} (see `{self.prog} --help`)\n")
 
 
 def _value(text: str) -> Any:

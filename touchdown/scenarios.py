@@ -118,24 +118,35 @@ def _flatten_toml(data: Mapping[str, Any], where: str) -> dict[str, Any]:
 # --- the table -----------------------------------------------------------------------------------
 
 
-def _rows(scenarios: Any) -> pd.DataFrame:
+def _rows(scenarios: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The user's rows and a same-shaped mask of the cells they gave (a key missing from one
+    mapping of a sequence means "default" for that row, not NaN)."""
     if scenarios is None:
-        return pd.DataFrame([{}])
-    if isinstance(scenarios, pd.DataFrame):
-        return scenarios.reset_index(drop=True)
-    if isinstance(scenarios, Mapping):
+        rows = pd.DataFrame([{}])
+    elif isinstance(scenarios, pd.DataFrame):
+        rows = scenarios.reset_index(drop=True)
+    elif isinstance(scenarios, Mapping):
         if any(isinstance(v, (list, tuple, np.ndarray)) for v in scenarios.values()):
-            return pd.DataFrame(dict(scenarios))
-        return pd.DataFrame([dict(scenarios)])
-    if isinstance(scenarios, Iterable):
-        rows = list(scenarios)
-        if not rows:
+            rows = pd.DataFrame(dict(scenarios))
+        else:
+            rows = pd.DataFrame([dict(scenarios)])
+    elif isinstance(scenarios, Iterable):
+        records = [dict(r) for r in scenarios]
+        if not records:
             raise InputError("scenarios is empty: give at least one row")
-        return pd.DataFrame([dict(r) for r in rows])
-    raise InputError(
-        f"scenarios = {type(scenarios).__name__} is not allowed: must be a DataFrame, a mapping or "
-        "a sequence of mappings"
-    )
+        rows = pd.DataFrame(records)
+        given = pd.DataFrame(
+            [[c in r for c in rows.columns] for r in records], columns=rows.columns, dtype=bool
+        )
+        return rows, given
+    else:
+        raise InputError(
+            f"scenarios = {type(scenarios).__name__} is not allowed: must be a DataFrame, a "
+            "mapping or a sequence of mappings"
+        )
+    if len(rows) == 0:
+        raise InputError("scenarios is empty: give at least one row")
+    return rows, pd.DataFrame(True, index=rows.index, columns=rows.columns)
 
 
 def build_table(
@@ -159,7 +170,7 @@ def build_table(
         DataFrame with one column per parameter name (traced, static and ``surface``) and a
         boolean attribute ``table.attrs["set"]`` listing the names given explicitly.
     """
-    rows = _rows(scenarios)
+    rows, given = _rows(scenarios)
     for name in rows.columns:
         check_name(name, "scenario column: ")
     layers: list[tuple[str, Mapping[str, Any]]] = [(f"preset {preset!r}: ", load_preset(preset))]
@@ -180,16 +191,17 @@ def build_table(
     table = pd.DataFrame(index=rows.index)
     for name in ("surface",) + TRACED_NAMES + STATIC_NAMES:
         if name in rows.columns:
-            table[name] = rows[name].to_numpy()
+            table[name] = rows[name].where(given[name], base[name]).to_numpy()
         else:
             table[name] = [base[name]] * len(rows)
     for i, surface in enumerate(table["surface"]):
         check_value("surface", surface, f"row {i}: ")
-    derived = [n for n in SURFACE_DERIVED if n not in explicit and n not in rows.columns]
+    derived = [n for n in SURFACE_DERIVED if n not in explicit]
     if derived:
         implied = pd.DataFrame([surface_values(s) for s in table["surface"]], index=table.index)
         for name in derived:
-            table[name] = implied[name]
+            own = given[name].to_numpy() if name in given.columns else False
+            table[name] = np.where(own, table[name], implied[name])
     for name in TRACED_NAMES + STATIC_NAMES:
         column = table[name]
         for i, value in enumerate(column.to_numpy()):

@@ -1,0 +1,111 @@
+"""The `touchdown` command line: refusals, formats, parity with the API."""
+
+import io
+import json
+from contextlib import redirect_stderr, redirect_stdout
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import touchdown as td
+from touchdown.cli import main
+
+SMALL = ["--set", "numerics.n_theta=32", "--set", "numerics.n_z=8", "--set", "numerics.t_end=0.1"]
+
+
+def run_cli(*args):
+    out, err = io.StringIO(), io.StringIO()
+    with redirect_stdout(out), redirect_stderr(err):
+        try:
+            code = main(list(args))
+        except SystemExit as exit_:
+            code = exit_.code
+    return code, out.getvalue(), err.getvalue()
+
+
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["--speed", "-5"], ["speed", "-5", "(0, 150]"]),
+        (["--sink-rate", "0,nan"], ["sink_rate", "nan"]),
+        (["--prespin", "2.5"], ["prespin", "2.5", "[0, 2]"]),
+        (["--set", "tyre.inertia=0"], ["tyre.inertia", "0", "(0, 10000]"]),
+        (["--set", "tyre.inertai=40"], ["tyre.inertai", "tyre.inertia"]),
+        (["--surface", "tarmac"], ["surface", "tarmac", "dry_asphalt"]),
+        (["--friction", "coulomb"], ["friction.model", "coulomb", "burckhardt"]),
+        (["--preset", "a380"], ["preset", "a380", "default"]),
+        (["--speed", "60,70", "--prespin", "0,0.5,1"], ["speed has 2", "prespin has 3"]),
+        (["--set", "numerics.thermal_every=200"], ["unstable", "must be <="]),
+        (["--precision", "float16"], ["precision", "float16"]),
+    ],
+)
+def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):
+    code, out, err = run_cli("run", *args)
+    assert code == 2
+    assert out == ""
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("touchdown: error:"), err
+    assert "Traceback" not in err
+    for word in words:
+        assert word in lines[0], (word, lines[0])
+
+
+def test_parameter_file_errors_name_the_file_and_key(tmp_path):
+    bad_type = tmp_path / "bad_type.toml"
+    bad_type.write_text('[tyre]\ninertia = "heavy"\n')
+    code, _, err = run_cli("run", "--params", str(bad_type))
+    assert code == 2 and "bad_type.toml" in err and "tyre.inertia" in err and "heavy" in err
+    unknown = tmp_path / "unknown.toml"
+    unknown.write_text("[tyre]\ncolour = 3\n")
+    code, _, err = run_cli("run", "--params", str(unknown))
+    assert code == 2 and "tyre.colour" in err
+    good = tmp_path / "good.toml"
+    good.write_text("speed = 70.0\n[tyre]\ninertia = 60.0\n")
+    code, out, _ = run_cli("run", "--params", str(good), "--format", "json", *SMALL)
+    assert code == 0 and json.loads(out)[0]["speed"] == 70.0
+
+
+def test_json_and_csv_parse_back_to_the_api_numbers():
+    args = ["--prespin", "0,0.5", "--sink-rate", "2.5", "--per-aircraft", *SMALL]
+    code, text, _ = run_cli("run", *args, "--format", "json")
+    assert code == 0
+    rows = json.loads(text)
+    code, csv_text, _ = run_cli("run", *args, "--format", "csv")
+    assert code == 0
+    from_csv = pd.read_csv(io.StringIO(csv_text))
+    api = td.simulate(
+        [{"prespin": 0.0}, {"prespin": 0.5}],
+        overrides={"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1},
+        precision="float32",
+        per_aircraft=True,
+    )
+    for metric in td.METRICS + ("aircraft_wear_g",):
+        expected = api[metric].to_numpy()
+        got_json = np.array([np.nan if r[metric] is None else r[metric] for r in rows])
+        np.testing.assert_allclose(got_json, expected, rtol=1e-6, err_msg=metric)
+        np.testing.assert_allclose(from_csv[metric], expected, rtol=1e-6, err_msg=metric)
+    assert [r["status"] for r in rows] == list(api["status"])
+
+
+def test_json_writes_nan_as_null():
+    # t_end too short for the wheel to settle: skid_time_s is NaN, status not_settled
+    code, text, _ = run_cli("run", "--set", "numerics.t_end=0.01", "--format", "json")
+    row = json.loads(text)[0]
+    assert code == 0 and row["skid_time_s"] is None and row["status"] == "not_settled"
+    assert row["ok"] is False
+
+
+def test_help_explains_options_with_units():
+    code, out, _ = run_cli("run", "--help")
+    assert code == 0
+    for word in ("--speed", "[m/s]", "--sink-rate", "--prespin", "--set", "--per-aircraft"):
+        assert word in out
+
+
+def test_docs_list_every_parameter():
+    from pathlib import Path
+
+    text = (Path(__file__).parents[1] / "docs" / "model.md").read_text()
+    missing = [name for name in td.REGISTRY if f"`{name}`" not in text]
+    assert not missing

@@ -1,0 +1,178 @@
+"""Tread heat and wear (MODEL.md sections 8-10)."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from helpers import scenario, with_value
+from jax import lax
+
+import touchdown as td
+from touchdown import thermal
+
+
+def test_heat_is_conserved_and_matches_the_mechanics(small):
+    rows = [{"prespin": p} for p in (0.0, 0.5)] + [{"thermal.partition": "contact"}]
+    out = td.simulate(rows, overrides=small)
+    # stored + lost = put in, to round-off (the stencil is conservative)
+    np.testing.assert_allclose(
+        out["tread_heat_stored_j"] + out["convection_loss_j"], out["tread_energy_j"], rtol=1e-9
+    )
+    # `fixed`: what enters the tread is eta times the friction work of the mechanics
+    fixed = out.iloc[:2]
+    np.testing.assert_allclose(fixed["tread_energy_j"], 0.9 * fixed["friction_energy_j"], rtol=1e-9)
+    # `contact`: the runway takes a share, so the tread gets less than all of it
+    assert 0 < out["tread_energy_j"][2] < out["friction_energy_j"][2]
+
+
+def _slab_surface(flux, duration, dt, params):
+    cells = jnp.asarray(thermal.depth_cells(16, 4e-3, 1e-5))
+    temperature = jnp.zeros((1, cells.size))
+    source = jnp.full((1,), flux)
+    zero = jnp.zeros((1,))
+    no_air = with_value(params, "thermal.h_air", jnp.asarray(0.0))
+
+    def body(t, _):
+        t, heat, _ = thermal.stencil_step(t, source, zero, zero, cells, no_air, dt)
+        return t, thermal.surface_face_temperature(t, heat, cells, no_air)[0]
+
+    _, surface = lax.scan(body, temperature, None, length=round(duration / dt))
+    return np.asarray(surface)
+
+
+def test_semi_infinite_slab_under_constant_flux():
+    params, _ = scenario()
+    flux, dt, duration = 2e6, 1e-4, 0.2
+    surface = _slab_surface(flux, duration, dt, params)
+    k, rho, c = 0.25, 1125.0, 1900.0
+    t = dt * np.arange(1, surface.size + 1)
+    exact = 2 * flux * np.sqrt(t / math.pi) / math.sqrt(k * rho * c)
+    late = t > 0.01  # after the first few steps have resolved the surface cell
+    np.testing.assert_allclose(surface[late], exact[late], rtol=0.02)
+
+
+def test_rolling_wheel_heats_every_column_alike_and_a_skid_only_the_patch():
+    params, _ = scenario()
+    n_theta, length, dphi = 256, 0.5, 0.0121  # one thermal step at 121 rad/s
+    turns = np.arange(round(2 * math.pi / dphi)) * dphi
+    share = jax.vmap(lambda phi: thermal.column_weights(phi, length, params, n_theta)[0])(turns)
+    per_column = np.asarray(jnp.sum(share, axis=0)) / turns.size
+    np.testing.assert_allclose(per_column, 1.0 / n_theta, rtol=0.05)
+    still, _, arc = thermal.column_weights(jnp.asarray(0.3), length, params, n_theta)
+    heated = np.flatnonzero(np.asarray(still) > 0)
+    assert heated.size <= math.ceil(length / float(arc)) + 1
+    np.testing.assert_allclose(float(jnp.sum(still)), 1.0, rtol=1e-12)
+
+
+def test_partition_options_agree_with_each_other(small):
+    e_t = math.sqrt(0.25 * 1125 * 1900)
+    e_r = math.sqrt(1.4 * 2300 * 880)
+    rows = [
+        {"thermal.partition": "effusivity"},
+        {"thermal.partition": "fixed", "thermal.eta": e_t / (e_t + e_r)},
+        {"thermal.partition": "contact", "thermal.runway_conductivity": 1e-12},
+        {"thermal.partition": "fixed", "thermal.eta": 1.0},
+    ]
+    out = td.simulate(rows, overrides=small)
+    for metric in ("peak_temp_c", "wear_g", "tread_energy_j"):
+        np.testing.assert_allclose(out[metric][0], out[metric][1], rtol=1e-9)
+        np.testing.assert_allclose(out[metric][2], out[metric][3], rtol=1e-4)
+
+
+def test_contact_partition_feels_the_runway(small):
+    contact = {"thermal.partition": "contact"}
+    out = td.simulate(
+        [{**contact, "t_runway": 10.0}, {**contact, "t_runway": 60.0}], overrides=small
+    )
+    assert out["peak_temp_c"][1] > out["peak_temp_c"][0]
+    # a tread hotter than the runway, rolling with almost no slip, cools in contact
+    hot = td.simulate([{**contact, "prespin": 1.0, "t_tread0": 120.0}], overrides=small)
+    assert hot["tread_energy_j"][0] < 0
+    assert hot["tread_heat_stored_j"][0] < 0
+
+
+CONVERGENCE = {
+    "base": {},
+    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 20},
+    "substep": {"numerics.thermal_every": 5},
+    "n_theta": {"numerics.n_theta": 512},
+    "n_z": {"numerics.n_z": 24},
+    "dz0": {"numerics.dz0": 5e-6, "numerics.n_z": 20},
+}
+
+
+@pytest.mark.slow
+def test_default_resolution_is_converged():
+    """Each refinement of the default resolution changes the headline metrics by less than the
+    stated tolerances: 1 % peak reported temperature rise, 3 % peak surface rise, 1 % wear."""
+    rows = [{**r, "prespin": p} for p in (0.0, 0.5) for r in CONVERGENCE.values()]
+    out = td.simulate(rows)
+    n = len(CONVERGENCE)
+    for start in (0, n):
+        base = out.iloc[start]
+        for i, name in enumerate(CONVERGENCE, start=start):
+            fine = out.iloc[i]
+            for metric, rtol in [("peak_temp_c", 0.01), ("peak_surface_temp_c", 0.03)]:
+                rise, rise_fine = base[metric] - 22.0, fine[metric] - 22.0
+                assert abs(rise - rise_fine) <= rtol * rise_fine, (name, metric, rise, rise_fine)
+            assert abs(base["wear_g"] - fine["wear_g"]) <= 0.01 * fine["wear_g"], name
+
+
+def test_float32_reported_temperature_and_wear_agree_with_float64():
+    rows = [{"prespin": p} for p in (0.0, 0.5)]
+    f64 = td.simulate(rows, precision="float64")
+    f32 = td.simulate(rows, precision="float32")
+    np.testing.assert_allclose(f32["peak_temp_c"], f64["peak_temp_c"], atol=1.0)
+    np.testing.assert_allclose(f32["wear_g"], f64["wear_g"], rtol=0.01)
+
+
+def test_peak_temperature_and_wear_fall_with_prespin():
+    out = td.simulate([{"prespin": p} for p in np.linspace(0.0, 1.0, 6)])
+    assert np.all(np.diff(out["peak_temp_c"]) < 0)
+    assert np.all(np.diff(out["wear_g"]) < 0)
+
+
+@pytest.mark.parametrize("name", ["prespin", "tyre.inertia", "thermal.report_depth"])
+def test_thermal_gradients_match_finite_differences(name):
+    params, config = scenario(
+        {"prespin": 0.3}, **{"numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.1}
+    )
+    metrics = ("peak_temp_c", "smooth_peak_temp_c", "wear_g")
+
+    def f(x):
+        out, _ = td.simulate_scenario(with_value(params, name, x), config)
+        return jnp.stack([out[m] for m in metrics])
+
+    x0 = td.params_to_flat(params)[name]
+    h = 1e-6 * max(abs(float(x0)), 1e-3)
+    fd = (f(x0 + h) - f(x0 - h)) / (2 * h)
+    forward = jax.jvp(f, (x0,), (jnp.ones_like(x0),))[1]
+    reverse = jax.jacrev(f)(x0)
+    assert np.all(np.abs(np.asarray(fd)) > 0)
+    np.testing.assert_allclose(forward, fd, rtol=1e-3)
+    np.testing.assert_allclose(reverse, forward, rtol=1e-9)
+
+
+def test_reverse_mode_over_64_rows_fits_in_two_gigabytes():
+    """Checkpointed blocks keep the memory of a reverse pass bounded (compiled, not run)."""
+    table = td.build_table([{"prespin": 0.2}] * 64)
+    config = td.Config()
+    params = td.params_batch(table, jnp.float64)
+    kernel = td.batched_kernel(config)
+
+    def loss(p):
+        return jnp.sum(kernel(p)[0]["wear_g"])
+
+    compiled = jax.jit(jax.grad(loss)).lower(params).compile()
+    memory = compiled.memory_analysis()
+    total = memory.temp_size_in_bytes + memory.argument_size_in_bytes + memory.output_size_in_bytes
+    assert total < 2 * 1024**3, total
+
+
+def test_unstable_thermal_step_is_refused_with_the_largest_stable_value():
+    with pytest.raises(td.InputError, match=r"numerics.thermal_every = 0.002 s is unstable"):
+        td.simulate([{}], overrides={"numerics.thermal_every": 200})
+    with pytest.raises(td.InputError, match=r"must be <= 0.00\d+ s"):
+        td.simulate([{}], overrides={"numerics.thermal_every": 200})
