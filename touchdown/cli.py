@@ -133,6 +133,26 @@ def build_parser() -> argparse.ArgumentParser:
         action="store_true",
         help="add aircraft_* totals: per-wheel values x gear.main_wheels (16)",
     )
+    sweep = sub.add_parser(
+        "sweep",
+        help="run a sweep file into a parquet dataset (no SPEC: the embedded 747 envelope)",
+        description="Run every row of a sweep definition (sweeps/*.toml) in chunks, writing "
+        "DIR/part-NNNNN.parquet per chunk (atomically) and DIR/_manifest.json.",
+    )
+    sweep.add_argument("spec", nargs="?", help="sweep TOML file (default: the embedded default)")
+    sweep.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    sweep.add_argument("--resume", action="store_true", help="rerun only missing chunks")
+    sweep.add_argument(
+        "--shard", metavar="I/N", help="run chunks k with k %% N == I (0 <= I < N) only"
+    )
+    sweep.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
+    sweep.add_argument(
+        "--precision", choices=("float32", "float64"), help="override the spec's precision"
+    )
+    sweep.add_argument("--preset", default="default", help="named parameter preset")
+    sweep.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    sweep.add_argument("--csv", action="store_true", help="also write one CSV of the whole table")
+    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
     return parser
@@ -183,6 +203,32 @@ def _run(args) -> str:
     return emit(frame, args.fmt, list(TABLE_COLUMNS) + extra)
 
 
+def _sweep(args) -> str:
+    from touchdown.sweep import load_spec, parse_shard, run_sweep
+
+    spec = load_spec(args.spec)
+    shard = parse_shard(args.shard)
+    if args.chunk_size is not None and args.chunk_size < 1:
+        raise InputError(f"--chunk-size = {args.chunk_size}: must be >= 1")
+    if (args.precision or spec.precision) == "float64":
+        import jax
+
+        jax.config.update("jax_enable_x64", True)
+    manifest = run_sweep(
+        spec,
+        args.out,
+        resume=args.resume,
+        shard=shard,
+        chunk_size=args.chunk_size,
+        precision=args.precision,
+        preset=args.preset,
+        params=args.params,
+        csv=args.csv,
+        quiet=args.quiet,
+    )
+    return json.dumps(manifest, indent=2)
+
+
 def _params(args) -> str:
     rows = []
     for name, (_, _, spec) in REGISTRY.items():
@@ -207,7 +253,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        text = {"run": _run, "params": _params}[args.command](args)
+        text = {"run": _run, "sweep": _sweep, "params": _params}[args.command](args)
     except InputError as err:
         print(f"touchdown: error: {err}", file=sys.stderr)
         return 2

@@ -1,0 +1,198 @@
+"""Sweep definitions, the chunked parquet writer, resume and shards."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+import touchdown as td
+from touchdown.sweep import load_spec, read_dataset, run_sweep
+
+ROOT = Path(__file__).parents[1]
+SMALL_FIXED = """
+[fixed]
+"numerics.n_theta" = 32
+"numerics.n_z" = 8
+"numerics.t_end" = 0.1
+"""
+
+
+def write(tmp_path, text, name="spec.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+GRID = (
+    SMALL_FIXED
+    + """
+[axes.sink_rate]
+range = [1.0, 3.0, 3]
+[axes.prespin]
+values = [0.0, 0.5]
+"""
+)
+
+
+def test_shipped_sweeps_parse_and_the_default_is_the_envelope():
+    default = load_spec(None)
+    design = default.design()
+    assert len(design) >= 4000
+    assert design["sink_rate"].min() == 0.5 and design["sink_rate"].max() == 5.0
+    assert design["speed"].min() == 55.0 and design["speed"].max() == 95.0
+    assert design["prespin"].min() == 0.0 and design["prespin"].max() == 1.0
+    for name in ("thesis_cases", "monte_carlo", "surfaces"):
+        spec = load_spec(ROOT / "sweeps" / f"{name}.toml")
+        assert len(spec.design()) > 0 and spec.description
+
+
+def test_grid_samples_random_and_cases_have_the_right_sizes_and_are_deterministic(tmp_path):
+    text = (
+        SMALL_FIXED
+        + """
+[axes.speed]
+values = [60.0, 80.0]
+[sample]
+method = "sobol"
+count = 8
+seed = 3
+[sample.bounds]
+sink_rate = [0.5, 4.0]
+[random]
+count = 5
+seed = 11
+[random.mu]
+dist = "truncnormal"
+mean = 0.65
+std = 0.1
+low = 0.4
+high = 0.9
+"""
+    )
+    spec = load_spec(write(tmp_path, text))
+    design = spec.design()
+    assert len(design) == 2 * 8 * 5
+    assert design["sink_rate"].between(0.5, 4.0).all() and design["mu"].between(0.4, 0.9).all()
+    pd.testing.assert_frame_equal(design, load_spec(write(tmp_path, text, "again.toml")).design())
+    lhs = load_spec(write(tmp_path, text.replace('"sobol"', '"lhs"'), "lhs.toml")).design()
+    # Latin hypercube: each of the 8 strata of the sampled axis holds exactly one point
+    strata = np.floor((lhs["sink_rate"].unique() - 0.5) / (3.5 / 8)).astype(int)
+    assert sorted(strata) == list(range(8))
+
+
+@pytest.mark.parametrize(
+    "text, words",
+    [
+        ("name = 'x'\n[axes.sink_rate]\nvalues = []\n", ["axes.sink_rate.values", "non-empty"]),
+        ("[axes.sink_rate]\nrange = [3.0, 1.0, 4]\n", ["axes.sink_rate.range", "reversed"]),
+        ("[axes.sink_rat]\nvalues = [1.0]\n", ["sink_rat", "sink_rate"]),
+        ("[axes.sink_rate]\nvalues = ['fast']\n", ["sink_rate", "fast"]),
+        ("[axes.prespin]\nvalues = [0.5, 3.0]\n", ["prespin = 3.0", "[0, 2]"]),
+        ("colour = 1\n[axes.prespin]\nvalues = [0.5]\n", ["colour"]),
+        ("[random]\ncount = 4\n[random.mu]\ndist = 'cauchy'\n", ["random.mu.dist", "cauchy"]),
+        (
+            "[sample]\ncount = 4\n[sample.bounds]\nmu = [0.9, 0.1]\n",
+            ["sample.bounds.mu", "reversed"],
+        ),
+        ("[axes.prespin\nvalues = [0.5]\n", ["not valid TOML"]),
+        ("name = 'x'\n", ["no rows"]),
+    ],
+)
+def test_bad_sweep_files_name_file_key_value(tmp_path, text, words):
+    path = write(tmp_path, text)
+    with pytest.raises(td.InputError) as err:
+        load_spec(path)
+    message = str(err.value)
+    assert str(path) in message
+    for word in words:
+        assert word in message, (word, message)
+
+
+def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
+    spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
+    out = tmp_path / "out"
+    manifest = run_sweep(spec, out, chunk_size=4, quiet=True)
+    parts = sorted(out.glob("part-*.parquet"))
+    assert [p.name for p in parts] == ["part-00000.parquet", "part-00001.parquet"]
+    table = pq.read_table(out)  # pyarrow reads the directory as one dataset
+    assert table.num_rows == 6
+    frame = read_dataset(out)
+    for column in ("case_id", "case", *td.METRICS, "bounced", "ok", "status", "sink_rate"):
+        assert column in frame.columns
+    meta = pq.read_schema(parts[1]).metadata
+    assert meta[b"touchdown.case_id_range"] == b"4,6"
+    assert meta[b"touchdown.spec_hash"].decode() == spec.hash
+    assert json.loads(meta[b"touchdown.params"])["numerics.n_theta"] == 32
+    for key in (b"touchdown.version", b"touchdown.jax_version", b"touchdown.device"):
+        assert meta[key]
+    assert manifest["rows"] == 6
+    assert (
+        manifest["rows_ok"] == frame["ok"].sum() and manifest["rows_failed"] == (~frame["ok"]).sum()
+    )
+    assert json.loads((out / "_manifest.json").read_text())["rows_written"] == 6
+    # the sweep's numbers are the API's
+    api = td.simulate(
+        [{"sink_rate": s, "prespin": p, "mu": 0.6} for s in (1.0, 2.0, 3.0) for p in (0.0, 0.5)],
+        overrides={"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1},
+        precision="float32",
+    )
+    np.testing.assert_allclose(frame["peak_temp_c"], api["peak_temp_c"], rtol=1e-6)
+    assert list(frame["status"]) == list(api["status"])
+
+
+def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
+    text = SMALL_FIXED + '\n[axes."numerics.thermal_every"]\nvalues = [10, 400]\n'
+    out = tmp_path / "out"
+    run_sweep(load_spec(write(tmp_path, text)), out, quiet=True)
+    frame = read_dataset(out)
+    assert list(frame["status"]) == ["ok", "unstable"]
+    assert np.isnan(frame["peak_temp_c"][1]) and not frame["ok"][1]
+
+
+def test_shard_union_equals_the_full_run(tmp_path):
+    spec = load_spec(write(tmp_path, GRID))
+    run_sweep(spec, tmp_path / "full", chunk_size=2, quiet=True)
+    for i in range(2):
+        run_sweep(spec, tmp_path / "sharded", chunk_size=2, shard=(i, 2), quiet=True, resume=i > 0)
+    pd.testing.assert_frame_equal(
+        read_dataset(tmp_path / "full"), read_dataset(tmp_path / "sharded")
+    )
+
+
+def test_resume_refuses_a_changed_spec(tmp_path):
+    out = tmp_path / "out"
+    run_sweep(load_spec(write(tmp_path, GRID)), out, chunk_size=3, quiet=True)
+    with pytest.raises(td.InputError, match="already holds parts"):
+        run_sweep(load_spec(write(tmp_path, GRID)), out, chunk_size=3, quiet=True)
+    changed = load_spec(write(tmp_path, GRID.replace("[0.0, 0.5]", "[0.0, 0.6]"), "b.toml"))
+    with pytest.raises(td.InputError, match="different sweep definition"):
+        run_sweep(changed, out, chunk_size=3, quiet=True, resume=True)
+
+
+def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
+    text = SMALL_FIXED + "\n[axes.sink_rate]\nrange = [0.5, 4.0, 16]\n"
+    spec_path = write(tmp_path, text)
+    command = [sys.executable, "-m", "touchdown.cli", "sweep", str(spec_path), "--chunk-size", "2"]
+    out = tmp_path / "killed"
+    process = subprocess.Popen([*command, "--out", str(out), "--quiet"], start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and len(list(out.glob("part-*.parquet"))) < 2:
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    written = len(list(out.glob("part-*.parquet")))
+    assert 2 <= written < 8, written
+    for part in out.glob("part-*.parquet"):
+        pq.read_table(part)  # every visible part is whole
+    subprocess.run([*command, "--out", str(out), "--resume", "--quiet"], check=True)
+    full = tmp_path / "full"
+    subprocess.run([*command, "--out", str(full), "--quiet"], check=True)
+    pd.testing.assert_frame_equal(read_dataset(out), read_dataset(full))

@@ -1,0 +1,492 @@
+"""Design-space sweeps: a TOML definition -> a design table -> a resumable parquet dataset.
+
+A sweep file declares blocks of rows; the design is the cartesian product of the blocks present,
+in this order (the last varies fastest):
+
+- ``[axes.NAME]``: a grid axis, ``values = [...]`` or ``range = [start, stop, count]``
+  (inclusive, evenly spaced); several axes form a full grid;
+- ``[sample]``: space-filling samples, ``method = "sobol" | "lhs"``, ``count``, ``seed`` and
+  ``[sample.bounds] NAME = [low, high]`` (scrambled Sobol or Latin hypercube, scipy.stats.qmc);
+- ``[random]``: Monte-Carlo draws, ``count``, ``seed`` and ``[random.NAME]`` with
+  ``dist = "uniform" (low, high) | "normal" (mean, std) | "truncnormal" (mean, std, low, high)
+  | "lognormal" (median, sigma: the std of log)``;
+- ``[[cases]]``: an explicit table of rows.
+
+``[fixed]`` sets parameters and model options for every row; ``name``, ``description``,
+``precision`` and ``chunk_size`` are top-level keys. Every row is validated before anything runs.
+
+Output: ``DIR/part-NNNNN.parquet`` per chunk of ``chunk_size`` rows (chunk k holds case ids
+[k C, (k + 1) C)), each written under a hidden temporary name and renamed into place, with
+provenance in the file metadata, and ``DIR/_manifest.json`` (plus ``DIR/_all.csv`` on request;
+the leading underscore keeps them out of parquet dataset readers).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from touchdown.batch import PRECISIONS, resolve_dtype, results_frame, run_table
+from touchdown.scenarios import InputError, build_table, check_name, unstable_rows
+
+TOP_KEYS = {
+    "name",
+    "description",
+    "precision",
+    "chunk_size",
+    "fixed",
+    "axes",
+    "sample",
+    "random",
+    "cases",
+}
+#: names beside the parts start with "_" so that pyarrow, pandas and DuckDB read DIR as a dataset
+MANIFEST = "_manifest.json"
+CSV_NAME = "_all.csv"
+#: columns of [[cases]] carried into the output as labels, not parameters
+LABELS = ("case",)
+DISTRIBUTIONS = {
+    "uniform": ("low", "high"),
+    "normal": ("mean", "std"),
+    "truncnormal": ("mean", "std", "low", "high"),
+    "lognormal": ("median", "sigma"),
+}
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """A parsed sweep definition."""
+
+    name: str
+    description: str
+    text: str
+    source: str
+    fixed: dict[str, Any] = field(default_factory=dict)
+    blocks: tuple[pd.DataFrame, ...] = ()
+    precision: str = "float32"
+    chunk_size: int = 1024
+
+    @property
+    def hash(self) -> str:
+        return hashlib.sha256(self.text.encode()).hexdigest()
+
+    def design(self) -> pd.DataFrame:
+        """The rows of the sweep (scenario columns only), case_id = row position."""
+        design = pd.DataFrame([{}])
+        for block in self.blocks:
+            design = design.merge(block, how="cross")
+        return design.reset_index(drop=True)
+
+
+def default_spec_path() -> Path:
+    """The embedded default sweep (shipped in the wheel; the source tree's ``sweeps/``)."""
+    packaged = resources.files("touchdown") / "sweeps" / "default.toml"
+    if packaged.is_file():
+        return Path(str(packaged))
+    return Path(__file__).resolve().parents[1] / "sweeps" / "default.toml"
+
+
+def load_spec(path: str | Path | None = None) -> SweepSpec:
+    """Parse and check a sweep file (None: the embedded default)."""
+    path = Path(path) if path is not None else default_spec_path()
+    where = f"{path}: "
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError(f"sweep file {str(path)!r} does not exist") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise InputError(f"{where}not valid TOML: {err}") from None
+    unknown = set(data) - TOP_KEYS
+    if unknown:
+        raise InputError(
+            f"{where}unknown key {sorted(unknown)[0]!r}: "
+            f"allowed keys are {', '.join(sorted(TOP_KEYS))}"
+        )
+    precision = data.get("precision", "float32")
+    if precision not in PRECISIONS:
+        raise InputError(
+            f"{where}precision = {precision!r}: must be one of {', '.join(PRECISIONS)}"
+        )
+    chunk_size = data.get("chunk_size", 1024)
+    if not isinstance(chunk_size, int) or isinstance(chunk_size, bool) or chunk_size < 1:
+        raise InputError(f"{where}chunk_size = {chunk_size!r}: must be an integer >= 1")
+    fixed = _table(data, "fixed", where) if "fixed" in data else {}
+    for name in fixed:
+        check_name(name, f"{where}fixed: ")
+    blocks = []
+    if "axes" in data:
+        blocks.extend(_axes(_table(data, "axes", where), where))
+    if "sample" in data:
+        blocks.append(_sample(_table(data, "sample", where), where))
+    if "random" in data:
+        blocks.append(_random(_table(data, "random", where), where))
+    if "cases" in data:
+        blocks.append(_cases(data["cases"], where))
+    if not blocks:
+        raise InputError(f"{where}no rows: give [axes.*], [sample], [random] or [[cases]]")
+    spec = SweepSpec(
+        name=str(data.get("name", path.stem)),
+        description=str(data.get("description", "")),
+        text=text,
+        source=str(path),
+        fixed=fixed,
+        blocks=tuple(blocks),
+        precision=precision,
+        chunk_size=chunk_size,
+    )
+    try:  # validate every row now, naming the file
+        build_table(_parameters(spec.design()), overrides=fixed)
+    except InputError as err:
+        raise InputError(f"{where}{err}") from None
+    return spec
+
+
+def _table(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
+    value = data[key]
+    if not isinstance(value, Mapping):
+        raise InputError(f"{where}{key} = {value!r}: must be a table ([{key}])")
+    return dict(value)
+
+
+def _axes(axes: Mapping[str, Any], where: str) -> list[pd.DataFrame]:
+    out = []
+    for name, axis in axes.items():
+        check_name(name, f"{where}axes: ")
+        key = f"{where}axes.{name}"
+        if not isinstance(axis, Mapping) or set(axis) not in ({"values"}, {"range"}):
+            raise InputError(
+                f"{key} = {axis!r}: must be {{values = [...]}} or {{range = [a, b, n]}}"
+            )
+        if "values" in axis:
+            values = axis["values"]
+            if not isinstance(values, list) or not values:
+                raise InputError(f"{key}.values = {values!r}: must be a non-empty list")
+        else:
+            bounds = axis["range"]
+            if (
+                not isinstance(bounds, list)
+                or len(bounds) != 3
+                or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+                or int(bounds[2]) != bounds[2]
+                or bounds[2] < 1
+            ):
+                raise InputError(
+                    f"{key}.range = {bounds!r}: must be [start, stop, count] with count >= 1"
+                )
+            start, stop, count = bounds
+            if stop < start:
+                raise InputError(f"{key}.range = {bounds!r}: stop < start (bound reversed)")
+            values = list(np.linspace(start, stop, int(count)))
+        out.append(pd.DataFrame({name: values}))
+    return out
+
+
+def _count_seed(block: Mapping[str, Any], key: str) -> tuple[int, int]:
+    count, seed = block.get("count"), block.get("seed", 0)
+    if not isinstance(count, int) or isinstance(count, bool) or count < 1:
+        raise InputError(f"{key}.count = {count!r}: must be an integer >= 1")
+    if not isinstance(seed, int) or isinstance(seed, bool) or seed < 0:
+        raise InputError(f"{key}.seed = {seed!r}: must be an integer >= 0")
+    return count, seed
+
+
+def _bounds(name: str, bounds: Any, key: str) -> tuple[float, float]:
+    if (
+        not isinstance(bounds, list)
+        or len(bounds) != 2
+        or not all(isinstance(b, (int, float)) and not isinstance(b, bool) for b in bounds)
+    ):
+        raise InputError(f"{key}.{name} = {bounds!r}: must be [low, high]")
+    if not bounds[0] < bounds[1]:
+        raise InputError(f"{key}.{name} = {bounds!r}: low must be < high (bound reversed)")
+    return float(bounds[0]), float(bounds[1])
+
+
+def _sample(block: Mapping[str, Any], where: str) -> pd.DataFrame:
+    from scipy.stats import qmc
+
+    key = f"{where}sample"
+    unknown = set(block) - {"method", "count", "seed", "bounds"}
+    if unknown:
+        raise InputError(f"{key}: unknown key {sorted(unknown)[0]!r}")
+    method = block.get("method", "sobol")
+    if method not in ("sobol", "lhs"):
+        raise InputError(f"{key}.method = {method!r}: must be one of sobol, lhs")
+    count, seed = _count_seed(block, key)
+    bounds = block.get("bounds")
+    if not isinstance(bounds, Mapping) or not bounds:
+        raise InputError(f"{key}.bounds: must be a non-empty table NAME = [low, high]")
+    names = list(bounds)
+    for name in names:
+        check_name(name, f"{key}.bounds: ")
+    limits = np.array([_bounds(n, bounds[n], f"{key}.bounds") for n in names])
+    if method == "sobol":
+        unit = qmc.Sobol(len(names), scramble=True, seed=seed).random(count)
+    else:
+        unit = qmc.LatinHypercube(len(names), seed=seed).random(count)
+    values = qmc.scale(unit, limits[:, 0], limits[:, 1])
+    return pd.DataFrame(values, columns=names)
+
+
+def _random(block: Mapping[str, Any], where: str) -> pd.DataFrame:
+    key = f"{where}random"
+    count, seed = _count_seed(block, key)
+    rng = np.random.default_rng(seed)
+    columns = {}
+    for name, dist in block.items():
+        if name in ("count", "seed"):
+            continue
+        check_name(name, f"{key}: ")
+        sub = f"{key}.{name}"
+        kind = dist.get("dist") if isinstance(dist, Mapping) else None
+        if kind not in DISTRIBUTIONS:
+            raise InputError(f"{sub}.dist = {kind!r}: must be one of {', '.join(DISTRIBUTIONS)}")
+        needed = DISTRIBUTIONS[kind]
+        given = set(dist) - {"dist"}
+        if given != set(needed):
+            raise InputError(
+                f"{sub}: {kind} takes exactly {', '.join(needed)} (got {sorted(given)})"
+            )
+        a = {k: dist[k] for k in needed}
+        for k, v in a.items():
+            if not isinstance(v, (int, float)) or isinstance(v, bool) or not math.isfinite(v):
+                raise InputError(f"{sub}.{k} = {v!r}: must be a finite number")
+        if kind == "uniform":
+            _bounds("low/high", [a["low"], a["high"]], sub)
+            columns[name] = rng.uniform(a["low"], a["high"], count)
+        elif kind == "normal":
+            _positive(a["std"], f"{sub}.std")
+            columns[name] = rng.normal(a["mean"], a["std"], count)
+        elif kind == "truncnormal":
+            from scipy.stats import truncnorm
+
+            _positive(a["std"], f"{sub}.std")
+            _bounds("low/high", [a["low"], a["high"]], sub)
+            lo, hi = (a["low"] - a["mean"]) / a["std"], (a["high"] - a["mean"]) / a["std"]
+            columns[name] = truncnorm(lo, hi, loc=a["mean"], scale=a["std"]).rvs(
+                count, random_state=rng
+            )
+        else:
+            _positive(a["median"], f"{sub}.median")
+            _positive(a["sigma"], f"{sub}.sigma")
+            columns[name] = a["median"] * np.exp(rng.normal(0.0, a["sigma"], count))
+    if not columns:
+        raise InputError(f"{key}: no distributions: add [random.NAME] tables")
+    return pd.DataFrame(columns)
+
+
+def _positive(value: float, key: str) -> None:
+    if not value > 0:
+        raise InputError(f"{key} = {value!r}: must be > 0")
+
+
+def _cases(cases: Any, where: str) -> pd.DataFrame:
+    if not isinstance(cases, list) or not cases or not all(isinstance(c, Mapping) for c in cases):
+        raise InputError(f"{where}cases: must be a non-empty array of tables ([[cases]])")
+    for case in cases:
+        for name in case:
+            if name != "case":
+                check_name(name, f"{where}cases: ")
+    return pd.DataFrame([dict(c) for c in cases])
+
+
+# --- running -------------------------------------------------------------------------------------
+
+
+def parse_shard(text: str | None) -> tuple[int, int]:
+    """``"I/N"`` -> (I, N) with 0 <= I < N; None -> (0, 1)."""
+    if text is None:
+        return 0, 1
+    try:
+        index, count = (int(x) for x in text.split("/"))
+    except ValueError:
+        raise InputError(f"--shard = {text!r}: must be I/N with integers 0 <= I < N") from None
+    if not 0 <= index < count:
+        raise InputError(f"--shard = {text!r}: must be I/N with integers 0 <= I < N")
+    return index, count
+
+
+def _device_kind() -> str:
+    import jax
+
+    devices = jax.devices()
+    return f"{len(devices)} x {devices[0].device_kind}"
+
+
+def _progress(done: int, total: int, started: float, quiet: bool) -> None:
+    if quiet or not sys.stderr.isatty():
+        return
+    elapsed = time.perf_counter() - started
+    rate = done / elapsed if elapsed > 0 else 0.0
+    eta = (total - done) / rate if rate > 0 else float("nan")
+    width = 30
+    filled = int(width * done / max(total, 1))
+    sys.stderr.write(
+        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} rows "
+        f"{rate:.0f} rows/s ETA {eta:.0f} s"
+    )
+    if done >= total:
+        sys.stderr.write("\n")
+    sys.stderr.flush()
+
+
+def run_sweep(
+    spec: SweepSpec,
+    out: str | Path,
+    *,
+    resume: bool = False,
+    shard: tuple[int, int] = (0, 1),
+    chunk_size: int | None = None,
+    precision: str | None = None,
+    preset: str = "default",
+    params: str | Path | None = None,
+    csv: bool = False,
+    quiet: bool = False,
+) -> dict[str, Any]:
+    """Run a sweep into ``out``; returns the manifest (also written as ``manifest.json``).
+
+    Rows whose thermal step is unstable are written with status ``unstable`` without running;
+    rows that fail (NaN) carry status ``nan``; the sweep always continues.
+    """
+    import jax
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    from touchdown import __version__
+
+    precision = precision or spec.precision
+    chunk_size = chunk_size or spec.chunk_size
+    dtype = resolve_dtype(precision)
+    design = spec.design()
+    table = build_table(_parameters(design), preset=preset, params=params, overrides=spec.fixed)
+    unstable = unstable_rows(table)
+    run_hash = hashlib.sha256(
+        json.dumps(
+            [spec.hash, precision, chunk_size, preset, _params_text(params)], sort_keys=True
+        ).encode()
+    ).hexdigest()
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    n_chunks = math.ceil(len(design) / chunk_size)
+    mine = [k for k in range(n_chunks) if k % shard[1] == shard[0]]
+    existing = {}
+    for path in sorted(out.glob("part-*.parquet")):
+        meta = pq.read_schema(path).metadata or {}
+        existing[path.name] = meta.get(b"touchdown.run_hash", b"").decode()
+    if existing and not resume:
+        raise InputError(
+            f"--out {str(out)!r} already holds parts: pass --resume to continue that run, or "
+            "choose an empty directory"
+        )
+    stale = sorted(name for name, h in existing.items() if h != run_hash)
+    if stale:
+        raise InputError(
+            f"--resume: {stale[0]} in {str(out)!r} was written by a different sweep definition "
+            "or settings (spec hash differs): choose another directory or remove the old parts"
+        )
+    todo = [k for k in mine if f"part-{k:05d}.parquet" not in existing]
+    base = {k: _json_safe(v) for k, v in table.iloc[0].items()}
+    started = time.perf_counter()
+    done_rows = sum(min(chunk_size, len(design) - k * chunk_size) for k in mine if k not in todo)
+    total_rows = sum(min(chunk_size, len(design) - k * chunk_size) for k in mine)
+    _progress(done_rows, total_rows, started, quiet)
+    ran = 0
+    for k in todo:
+        rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
+        chunk = table.iloc[rows].reset_index(drop=True)
+        chunk.attrs = table.attrs
+        results = run_table(chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows])
+        frame = results_frame(chunk, results)
+        frame.insert(0, "case_id", np.arange(rows.start, rows.stop, dtype=np.int64))
+        for label in LABELS:
+            if label in design.columns:
+                frame.insert(1, label, design[label].iloc[rows].to_numpy())
+        arrow = pa.Table.from_pandas(frame, preserve_index=False)
+        meta = {
+            "touchdown.version": __version__,
+            "touchdown.spec_name": spec.name,
+            "touchdown.spec_description": spec.description,
+            "touchdown.spec_text": spec.text,
+            "touchdown.spec_hash": spec.hash,
+            "touchdown.run_hash": run_hash,
+            "touchdown.params": json.dumps(base),
+            "touchdown.preset": preset,
+            "touchdown.precision": precision,
+            "touchdown.jax_version": jax.__version__,
+            "touchdown.device": _device_kind(),
+            "touchdown.case_id_range": f"{rows.start},{rows.stop}",
+        }
+        arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
+        final = out / f"part-{k:05d}.parquet"
+        temporary = out / f".{final.name}.tmp"
+        pq.write_table(arrow, temporary)
+        os.replace(temporary, final)  # atomic: a part is either whole or absent
+        ran += rows.stop - rows.start
+        done_rows += rows.stop - rows.start
+        _progress(done_rows, total_rows, started, quiet)
+    wall = time.perf_counter() - started
+    dataset = read_dataset(out)
+    manifest = {
+        "name": spec.name,
+        "description": spec.description,
+        "spec_hash": spec.hash,
+        "run_hash": run_hash,
+        "rows": int(len(design)),
+        "rows_written": int(len(dataset)),
+        "rows_ok": int(dataset["ok"].sum()),
+        "rows_failed": int((~dataset["ok"]).sum()),
+        "chunks": n_chunks,
+        "shard": f"{shard[0]}/{shard[1]}",
+        "rows_run_now": int(ran),
+        "wall_s": round(wall, 3),
+        "rows_per_s": round(ran / wall, 1) if wall > 0 and ran else None,
+        "precision": precision,
+        "device": _device_kind(),
+    }
+    (out / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
+    if csv:
+        dataset.to_csv(out / CSV_NAME, index=False)
+    return manifest
+
+
+def read_dataset(out: str | Path) -> pd.DataFrame:
+    """All parts of a sweep directory as one DataFrame sorted by case_id."""
+    parts = sorted(Path(out).glob("part-*.parquet"))
+    if not parts:
+        return pd.DataFrame({"case_id": [], "ok": []}).astype({"ok": bool})
+    frame = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+    return frame.sort_values("case_id").reset_index(drop=True)
+
+
+def _parameters(design: pd.DataFrame) -> pd.DataFrame:
+    return design.drop(columns=[c for c in LABELS if c in design.columns])
+
+
+def _params_text(params: str | Path | None) -> str:
+    return "" if params is None else Path(params).read_text()
+
+
+def _json_safe(value: Any) -> Any:
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+__all__ = ["SweepSpec", "load_spec", "read_dataset", "run_sweep"]
