@@ -176,3 +176,20 @@ def test_unstable_thermal_step_is_refused_with_the_largest_stable_value():
         td.simulate([{}], overrides={"numerics.thermal_every": 200})
     with pytest.raises(td.InputError, match=r"must be <= 0.00\d+ s"):
         td.simulate([{}], overrides={"numerics.thermal_every": 200})
+
+
+def test_history_is_consistent_with_the_metrics(small):
+    rows = [{"prespin": 0.0}]
+    history = td.simulate_history(rows, every=10, overrides=small)[0]
+    metrics = td.simulate(rows, overrides=small).iloc[0]
+    # 1200 thermal steps recorded every 10, plus the initial state
+    assert history["time_s"].shape == (121,)
+    assert history["temperature_c"].shape == (121, 64, 12)
+    assert history["reported_temp_c"].shape == (121, 64)
+    np.testing.assert_allclose(history["time_s"][-1], 0.12, rtol=1e-9)
+    np.testing.assert_allclose(history["friction_energy_j"][-1], metrics["friction_energy_j"])
+    np.testing.assert_allclose(history["wear_g"][-1], metrics["wear_g"])
+    assert np.max(history["reported_temp_c"]) <= metrics["peak_temp_c"] + 1e-9
+    assert np.max(history["load_n"]) <= metrics["peak_load_n"] + 1e-9
+    with pytest.raises(td.InputError, match="must divide"):
+        td.simulate_history(rows, every=7, overrides=small)

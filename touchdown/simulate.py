@@ -96,7 +96,7 @@ def _initial_state(params: Params, config: Config, cells) -> State:
     mech = {
         "step": jnp.zeros((), jnp.int32),
         "slip": slip0,
-        "peak_load": zero,
+        "peak_load": tyre_load(gear0, params),
         "time_of_peak_load": zero,
         "max_omega": omega0,
         "min_omega": omega0,
@@ -148,14 +148,17 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     power = friction_force * slip_speed_mid
     area, _, length = contact_patch(load, params)
     slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
+    load_new = tyre_load(gear_new, params)  # sampled at t + dt so that t_end is included
     full_skid_now = (m["slip"] >= FULL_SKID_SLIP) & (slip_new < FULL_SKID_SLIP)
     settles_now = (m["slip"] >= SETTLED_SLIP) & (slip_new < SETTLED_SLIP)
     sharp = config.slip_sharpness
     mech = {
         "step": m["step"] + 1,
         "slip": slip_new,
-        "peak_load": jnp.maximum(m["peak_load"], load),
-        "time_of_peak_load": jnp.where(load > m["peak_load"], time, m["time_of_peak_load"]),
+        "peak_load": jnp.maximum(m["peak_load"], load_new),
+        "time_of_peak_load": jnp.where(
+            load_new > m["peak_load"], time + dt, m["time_of_peak_load"]
+        ),
         "max_omega": jnp.maximum(m["max_omega"], omega_new),
         "min_omega": jnp.minimum(m["min_omega"], omega_new),
         "max_slip": jnp.maximum(m["max_slip"], slip_new),
