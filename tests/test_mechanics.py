@@ -1,10 +1,8 @@
 """Gear dynamics, wheel spin-up and friction (MODEL.md sections 4-7)."""
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import scenario, with_value
+from helpers import check_gradients, scenario
 from jax import lax
 
 import touchdown as td
@@ -164,15 +162,5 @@ def test_mechanical_gradients_match_finite_differences(name):
     params, config = _gradient_case()
     metrics = ("friction_energy_j", "slip_distance_m", "smooth_skid_time_s")
 
-    def f(x):
-        out, _ = td.simulate_scenario(with_value(params, name, x), config)
-        return jnp.stack([out[m] for m in metrics])
-
-    x0 = td.params_to_flat(params)[name]
-    h = 1e-5 * max(abs(float(x0)), 1.0)
-    fd = (f(x0 + h) - f(x0 - h)) / (2 * h)
-    forward = jax.jvp(f, (x0,), (jnp.ones_like(x0),))[1]
-    reverse = jax.jacrev(f)(x0)
-    assert np.all(np.abs(np.asarray(fd)) > 0)
-    np.testing.assert_allclose(forward, fd, rtol=1e-4)
-    np.testing.assert_allclose(reverse, forward, rtol=1e-9)
+    x0 = float(td.params_to_flat(params)[name])
+    check_gradients(params, config, name, metrics, step=1e-5 * max(abs(x0), 1.0), rtol=1e-4)

@@ -6,7 +6,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import scenario, with_value
+from helpers import check_gradients, scenario, with_value
 from jax import lax
 
 import touchdown as td
@@ -141,18 +141,8 @@ def test_thermal_gradients_match_finite_differences(name):
     )
     metrics = ("peak_temp_c", "smooth_peak_temp_c", "wear_g")
 
-    def f(x):
-        out, _ = td.simulate_scenario(with_value(params, name, x), config)
-        return jnp.stack([out[m] for m in metrics])
-
-    x0 = td.params_to_flat(params)[name]
-    h = 1e-6 * max(abs(float(x0)), 1e-3)
-    fd = (f(x0 + h) - f(x0 - h)) / (2 * h)
-    forward = jax.jvp(f, (x0,), (jnp.ones_like(x0),))[1]
-    reverse = jax.jacrev(f)(x0)
-    assert np.all(np.abs(np.asarray(fd)) > 0)
-    np.testing.assert_allclose(forward, fd, rtol=1e-3)
-    np.testing.assert_allclose(reverse, forward, rtol=1e-9)
+    x0 = float(td.params_to_flat(params)[name])
+    check_gradients(params, config, name, metrics, step=1e-6 * max(abs(x0), 1e-3), rtol=1e-3)
 
 
 def test_reverse_mode_over_64_rows_fits_in_two_gigabytes():
