@@ -358,11 +358,6 @@ class Config:
     )
 
     @property
-    def n_mech(self) -> int:
-        """Mechanical steps per thermal step (alias of ``thermal_every``)."""
-        return self.thermal_every
-
-    @property
     def n_thermal(self) -> int:
         """Number of thermal steps in ``t_end`` (validated to be a whole number)."""
         return round(self.t_end / (self.dt * self.thermal_every))

@@ -148,17 +148,14 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     power = friction_force * slip_speed_mid
     area, _, length = contact_patch(load, params)
     slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
-    load_new = tyre_load(gear_new, params)  # sampled at t + dt so that t_end is included
     full_skid_now = (m["slip"] >= FULL_SKID_SLIP) & (slip_new < FULL_SKID_SLIP)
     settles_now = (m["slip"] >= SETTLED_SLIP) & (slip_new < SETTLED_SLIP)
     sharp = config.slip_sharpness
     mech = {
         "step": m["step"] + 1,
         "slip": slip_new,
-        "peak_load": jnp.maximum(m["peak_load"], load_new),
-        "time_of_peak_load": jnp.where(
-            load_new > m["peak_load"], time + dt, m["time_of_peak_load"]
-        ),
+        "peak_load": jnp.maximum(m["peak_load"], load),
+        "time_of_peak_load": jnp.where(load > m["peak_load"], time, m["time_of_peak_load"]),
         "max_omega": jnp.maximum(m["max_omega"], omega_new),
         "min_omega": jnp.minimum(m["min_omega"], omega_new),
         "max_slip": jnp.maximum(m["max_slip"], slip_new),
@@ -317,6 +314,14 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
     m, h = state.mech, state.heat
     speed = params.landing.speed
     settled = m["slip"] < SETTLED_SLIP
+    # the steps sample the load at their start; the load at t_end completes the closed interval
+    final_load = tyre_load(state.gear, params)
+    peak_load = jnp.maximum(m["peak_load"], final_load)
+    time_of_peak_load = jnp.where(
+        final_load > m["peak_load"],
+        m["step"].astype(speed.dtype) * config.dt,
+        m["time_of_peak_load"],
+    )
     skid_time = jnp.where(settled, m["skid_time"], jnp.nan)
     capacity = params.thermal.tread_density * params.thermal.tread_specific_heat * cells
     arc = 2.0 * jnp.pi * params.tyre.radius / config.n_theta
@@ -335,8 +340,8 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
         "max_omega_rad_s": m["max_omega"],
         "min_omega_rad_s": m["min_omega"],
         "max_slip": m["max_slip"],
-        "peak_load_n": m["peak_load"],
-        "time_of_peak_load_s": m["time_of_peak_load"],
+        "peak_load_n": peak_load,
+        "time_of_peak_load_s": time_of_peak_load,
         "friction_energy_j": m["friction_energy"],
         "tread_energy_j": h["tread_energy"],
         "wear_g": 1e3 * h["wear"],
