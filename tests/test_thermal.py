@@ -29,7 +29,7 @@ def test_heat_is_conserved_and_matches_the_mechanics(small):
 
 def _slab_surface(flux, duration, dt, params):
     cells = jnp.asarray(thermal.depth_cells(16, 4e-3, 1e-5))
-    temperature = jnp.zeros((1, cells.size))
+    temperature = jnp.zeros((cells.size, 1))  # depth-major (n_z, n_theta)
     source = jnp.full((1,), flux)
     zero = jnp.zeros((1,))
     no_air = with_value(params, "thermal.h_air", jnp.asarray(0.0))

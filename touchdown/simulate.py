@@ -70,7 +70,7 @@ class State:
     gear: GearState
     rotation: Any  # wheel angle phi [rad]
     omega: Any  # wheel speed [rad/s]
-    temperature: Any  # tread field [degC], (n_theta, n_z)
+    temperature: Any  # tread field [degC], depth-major (n_z, n_theta)
     mech: dict  # running mechanical summaries
     heat: dict  # running thermal and wear summaries
 
@@ -92,7 +92,7 @@ def _initial_state(params: Params, config: Config, cells) -> State:
     gear0 = initial_gear_state(params)
     omega0 = landing.prespin * landing.speed / params.tyre.radius
     slip0 = slip_ratio(omega0, gear0.axle, params, config)
-    temperature = jnp.full((config.n_theta, cells.shape[0]), landing.t_tread0, dtype=zero.dtype)
+    temperature = jnp.full((cells.shape[0], config.n_theta), landing.t_tread0, dtype=zero.dtype)
     mech = {
         "step": jnp.zeros((), jnp.int32),
         "slip": slip0,
@@ -258,7 +258,7 @@ def _record(state: State, params: Params, config: Config, cells):
         "tread_energy_j": h["tread_energy"],
         "wear_g": 1e3 * h["wear"],
         "reported_temp_c": thermal.reported_temperature(state.temperature, cells, params, arc),
-        "temperature_c": state.temperature,
+        "temperature_c": state.temperature.T,  # (n_theta, n_z) for readers
     }
 
 
@@ -325,9 +325,8 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
     skid_time = jnp.where(settled, m["skid_time"], jnp.nan)
     capacity = params.thermal.tread_density * params.thermal.tread_specific_heat * cells
     arc = 2.0 * jnp.pi * params.tyre.radius / config.n_theta
-    stored = (
-        arc * band_width(params) * jnp.sum((state.temperature - params.landing.t_tread0) * capacity)
-    )
+    rise = state.temperature - params.landing.t_tread0
+    stored = arc * band_width(params) * jnp.sum(rise * capacity[:, None])
     out = {
         "peak_temp_c": h["peak_temp"],
         "peak_surface_temp_c": h["peak_surface_temp"],

@@ -3,7 +3,9 @@ stencil, heat partition with the runway, and the reported temperature (MODEL.md 
 
 The grid has ``n_theta`` columns around the circumference (each an arc R dtheta long and a strip
 ``b`` wide) and ``n_z`` cells in depth, graded geometrically from ``dz0`` at the surface to
-``depth``, adiabatic at the bottom. Temperatures are in degC (the heat equation is linear, so the
+``depth``, adiabatic at the bottom. The field is stored depth-major, ``(n_z, n_theta)``, so that
+every depth layer is one contiguous vector around the wheel (the stencil then vectorises along
+the long axis). Temperatures are in degC (the heat equation is linear, so the
 offset from kelvin does not matter).
 """
 
@@ -13,6 +15,7 @@ import math
 
 import jax.numpy as jnp
 import numpy as np
+from jax import lax
 
 from touchdown._smooth import safe_divide, safe_sqrt
 from touchdown.params import Config, Params
@@ -75,8 +78,10 @@ def patch_overlap(rotation, patch_length, radius, n_theta: int):
     circumference = 2.0 * jnp.pi * radius
     arc = circumference / n_theta
     half = 0.5 * jnp.minimum(patch_length, 0.5 * circumference)
-    start = radius * rotation + arc * jnp.arange(n_theta, dtype=arc.dtype)
-    start = jnp.mod(start + 0.5 * circumference, circumference) - 0.5 * circumference
+    # one scalar remainder, then at most one wrap per column (cheaper than a remainder each)
+    offset = jnp.mod(radius * rotation + 0.5 * circumference, circumference)
+    start = offset + arc * jnp.arange(n_theta, dtype=arc.dtype)
+    start = jnp.where(start >= circumference, start - circumference, start) - 0.5 * circumference
     overlap = jnp.minimum(start + arc, half) - jnp.maximum(start, -half)
     return jnp.maximum(overlap, 0.0)
 
@@ -87,21 +92,30 @@ def circular_window_mean(values, half_width):
     ``values`` shape (n,) are column values; the window for column j spans
     [j + 1/2 - half_width, j + 1/2 + half_width] in column units, partial columns weighted by
     overlap. Differentiable in ``half_width``.
+
+    Both window ends sit at the same offset from every column, so each end is one whole-column
+    shift (a dynamic slice of the doubled profile) plus a fraction: no per-column gather.
     """
     n = values.shape[-1]
-    cumulative = jnp.concatenate([jnp.zeros_like(values[:1]), jnp.cumsum(values)])
+    cumulative = jnp.cumsum(values)  # cumulative[i] = sum of values[0..i]
     total = cumulative[-1]
-    centre = jnp.arange(n, dtype=values.dtype) + 0.5
+    column = jnp.arange(n, dtype=jnp.int32)
 
-    def integral(x):
-        whole = jnp.floor(x)
-        frac = x - whole
-        turns = jnp.floor(whole / n)
-        index = (whole - turns * n).astype(jnp.int32)
-        return turns * total + cumulative[index] + frac * values[index]
+    def integral(offset):
+        # integral of the profile from 0 to j + offset, for every column j
+        whole = jnp.floor(offset)
+        frac = offset - whole
+        shift = jnp.mod(whole, n).astype(jnp.int32)  # column j + whole wraps to (j + shift) % n
+        turns = jnp.floor(whole / n) + (column + shift >= n).astype(values.dtype)
+        before = jnp.concatenate([jnp.zeros_like(values[:1]), cumulative[:-1]])
+        doubled_before = jnp.concatenate([before, before])
+        doubled_values = jnp.concatenate([values, values])
+        at = lax.dynamic_slice_in_dim(doubled_before, shift, n)
+        part = lax.dynamic_slice_in_dim(doubled_values, shift, n)
+        return turns * total + at + frac * part
 
-    upper = integral(centre + half_width)
-    lower = integral(centre - half_width)
+    upper = integral(0.5 + half_width)
+    lower = integral(0.5 - half_width)
     return (upper - lower) / (2.0 * half_width)
 
 
@@ -113,7 +127,8 @@ def depth_weights(cells, report_depth):
 
 def reported_temperature(temperature, cells, params: Params, arc):
     """T_rep [degC] per column, shape (n_theta,): volume mean d_rep deep and l_rep long."""
-    column_mean = temperature @ depth_weights(cells, params.thermal.report_depth)
+    weights = depth_weights(cells, params.thermal.report_depth)
+    column_mean = jnp.sum(weights[:, None] * temperature, axis=0)
     half_width = 0.5 * params.thermal.report_length / arc
     return circular_window_mean(column_mean, half_width)
 
@@ -156,7 +171,7 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
     """One explicit finite-volume step of the tread grid.
 
     Args:
-        temperature: [degC], shape (n_theta, n_z).
+        temperature: [degC], shape (n_z, n_theta).
         source, uptake: surface heat input ``source - uptake * T_1_new`` [W/m^2], (n_theta,).
         air_fraction: share of each column's area exposed to air, (n_theta,).
         cells: cell thicknesses [m], (n_z,).
@@ -169,21 +184,25 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
     th = params.thermal
     capacity = th.tread_density * th.tread_specific_heat * cells
     link = th.tread_conductivity / (0.5 * (cells[:-1] + cells[1:]))
-    down = link * (temperature[:, :-1] - temperature[:, 1:])
-    zero = jnp.zeros_like(temperature[:, :1])
-    into_cell = jnp.concatenate([zero, down], axis=1) - jnp.concatenate([down, zero], axis=1)
-    convection = th.h_air * air_fraction * (temperature[:, 0] - params.landing.t_air)
-    explicit = temperature + dt * into_cell / capacity
-    top = (explicit[:, 0] + dt * (source - convection) / capacity[0]) / (
+    down = link[:, None] * (temperature[:-1] - temperature[1:])  # flux from cell i to i + 1
+    zero = jnp.zeros_like(temperature[:1])
+    into_cell = jnp.concatenate([zero, down]) - jnp.concatenate([down, zero])
+    convection = th.h_air * air_fraction * (temperature[0] - params.landing.t_air)
+    # the surface cell's explicit value, from the field itself: the new field is then one fused
+    # elementwise pass over the old one
+    explicit_top = temperature[0] - dt * down[0] / capacity[0]
+    top = (explicit_top + dt * (source - convection) / capacity[0]) / (
         1.0 + dt * uptake / capacity[0]
     )
     heat_input = source - uptake * top
-    return explicit.at[:, 0].set(top), heat_input, convection
+    surface_row = jnp.arange(temperature.shape[0])[:, None] == 0
+    into_cell = into_cell + jnp.where(surface_row, heat_input - convection, 0.0)
+    return temperature + dt * into_cell / capacity[:, None], heat_input, convection
 
 
 def surface_face_temperature(temperature, net_flux, cells, params: Params):
     """Resolved surface temperature T_1 + q dz_1 / (2k) [degC], (n_theta,)."""
-    return temperature[:, 0] + net_flux * cells[0] / (2.0 * params.thermal.tread_conductivity)
+    return temperature[0] + net_flux * cells[0] / (2.0 * params.thermal.tread_conductivity)
 
 
 def column_weights(rotation, patch_length, params: Params, n_theta: int):
