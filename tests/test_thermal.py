@@ -95,11 +95,12 @@ def test_contact_partition_feels_the_runway(small):
 
 CONVERGENCE = {
     "base": {},
-    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 20},
     "substep": {"numerics.thermal_every": 5},
+    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 40},
     "n_theta": {"numerics.n_theta": 512},
     "n_z": {"numerics.n_z": 24},
-    "dz0": {"numerics.dz0": 5e-6, "numerics.n_z": 20},
+    # a thinner surface cell lowers the stable thermal step below 0.2 ms: refine both
+    "dz0": {"numerics.dz0": 5e-6, "numerics.n_z": 20, "numerics.thermal_every": 10},
 }
 
 
@@ -170,9 +171,9 @@ def test_unstable_thermal_step_is_refused_with_the_largest_stable_value():
 
 def test_history_is_consistent_with_the_metrics(small):
     rows = [{"prespin": 0.0}]
-    history = td.simulate_history(rows, every=10, overrides=small)[0]
+    history = td.simulate_history(rows, every=5, overrides=small)[0]
     metrics = td.simulate(rows, overrides=small).iloc[0]
-    # 1200 thermal steps recorded every 10, plus the initial state
+    # 600 thermal steps (0.2 ms) recorded every 5, plus the initial state
     assert history["time_s"].shape == (121,)
     assert history["temperature_c"].shape == (121, 64, 12)
     assert history["reported_temp_c"].shape == (121, 64)

@@ -285,7 +285,7 @@ class Config:
     )
     thermal_every: int = _param(
         "numerics.thermal_every",
-        10,
+        20,
         "-",
         "mechanical steps per thermal step",
         1,
