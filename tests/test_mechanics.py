@@ -1,6 +1,8 @@
 """Gear dynamics, wheel spin-up and friction (MODEL.md sections 4-7)."""
 
+import jax
 import numpy as np
+import pandas as pd
 import pytest
 from helpers import check_gradients, scenario
 from jax import lax
@@ -147,6 +149,17 @@ def test_batch_equals_rows_one_by_one_and_does_not_recompile(small):
     before = td.batch.TRACE_COUNT["n"]
     td.simulate([{**r, "mu": 0.6} for r in rows], overrides=small)
     assert td.batch.TRACE_COUNT["n"] == before
+
+
+def test_two_devices_give_the_numbers_of_one(small):
+    """A chunk split over both virtual CPU devices (conftest) equals the same chunk on one."""
+    assert len(jax.local_devices()) == 2
+    rows = [{"prespin": p, "speed": v} for p in (0.0, 0.3, 0.7) for v in (60.0, 90.0)]
+    one = td.simulate(rows, overrides=small, devices=1)
+    both = td.simulate(rows, overrides=small, devices=2)
+    pd.testing.assert_frame_equal(one, both, check_exact=False, rtol=1e-12, atol=1e-12)
+    with pytest.raises(td.InputError, match=r"devices = 3 is not allowed: .* \[1, 2\]"):
+        td.simulate(rows, overrides=small, devices=3)
 
 
 def _gradient_case():

@@ -72,6 +72,31 @@ def batched_kernel(config: Config, history_every: int | None = None):
     return jax.jit(batch)
 
 
+def local_devices(count: int | None = None) -> list:
+    """The first ``count`` local devices of JAX's default backend (None: all of them).
+
+    On a CPU, JAX shows one device unless told otherwise before it starts: the command line does
+    this (``--devices``, default one per core); in Python call
+    ``jax.config.update("jax_num_cpu_devices", N)`` right after ``import jax``.
+    """
+    devices = jax.local_devices()
+    if count is None:
+        return devices
+    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= len(devices):
+        raise InputError(
+            f"devices = {count!r} is not allowed: must be an integer in [1, {len(devices)}] "
+            f"(the local {devices[0].platform} devices; on a CPU set jax_num_cpu_devices before "
+            "JAX starts for more)"
+        )
+    return devices[:count]
+
+
+def _row_sharding(devices: list):
+    """Split the leading (row) axis of every leaf evenly over ``devices``."""
+    mesh = jax.sharding.Mesh(np.asarray(devices), ("rows",))
+    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rows"))
+
+
 def params_batch(table: pd.DataFrame, dtype) -> Params:
     """Stack the traced columns of ``table`` into a Params pytree of ``(rows,)`` arrays."""
     return params_from_flat(
@@ -79,9 +104,11 @@ def params_batch(table: pd.DataFrame, dtype) -> Params:
     )
 
 
-def _bucket(n: int, chunk_size: int) -> int:
-    """Padded chunk length: the next power of two up to ``chunk_size`` (bounded recompiles)."""
-    return min(chunk_size, 1 << max(n - 1, 0).bit_length())
+def _bucket(n: int, chunk_size: int, n_devices: int = 1) -> int:
+    """Padded chunk length: the next power of two up to ``chunk_size`` (bounded recompiles),
+    rounded up to a multiple of the device count so every device gets the same share."""
+    size = min(chunk_size, 1 << max(n - 1, 0).bit_length())
+    return -(-size // n_devices) * n_devices
 
 
 def run_table(
@@ -90,8 +117,12 @@ def run_table(
     dtype,
     chunk_size: int = 1024,
     skip: np.ndarray | None = None,
+    devices: int | None = None,
 ) -> dict[str, np.ndarray]:
     """Run every row of a resolved table; rows in ``skip`` get NaN metrics and status unstable.
+
+    Each chunk is one call of the jitted kernel with its rows split evenly over ``devices``
+    local devices (None: all); the numbers do not depend on the split.
 
     Returns:
         metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``).
@@ -103,6 +134,8 @@ def run_table(
     out["bounced"] = np.zeros(n, bool)
     out["status"] = np.full(n, UNSTABLE, np.int32)
     skip = np.zeros(n, bool) if skip is None else skip
+    used = local_devices(devices)
+    sharding = _row_sharding(used)
     static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
     for _, index in table.groupby(static, sort=False).indices.items():
         index = index[~skip[index]]
@@ -110,11 +143,12 @@ def run_table(
             continue
         config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
         kernel = batched_kernel(config)
-        size = _bucket(index.size, chunk_size)
+        size = _bucket(index.size, chunk_size, len(used))
         for start in range(0, index.size, size):
             rows = index[start : start + size]
             padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
-            metrics, _ = kernel(params_batch(table.iloc[padded], dtype))
+            batch = jax.device_put(params_batch(table.iloc[padded], dtype), sharding)
+            metrics, _ = kernel(batch)
             for name, values in jax.device_get(metrics).items():
                 out[name][rows] = np.asarray(values)[: rows.size]
     return out
@@ -150,6 +184,7 @@ def simulate(
     precision: str | None = None,
     chunk_size: int = 1024,
     per_aircraft: bool = False,
+    devices: int | None = None,
 ) -> pd.DataFrame:
     """Simulate touchdowns, one row per scenario.
 
@@ -164,6 +199,7 @@ def simulate(
         precision: ``float32`` or ``float64`` (needs x64 enabled); None follows JAX's setting.
         chunk_size: rows per compiled call (bounds memory).
         per_aircraft: add ``aircraft_*`` totals (x ``gear.main_wheels``).
+        devices: how many local devices share each chunk (None: all; see :func:`local_devices`).
 
     Returns:
         DataFrame with the inputs, the metrics of MODEL.md section 10, ``bounced``, ``ok``,
@@ -177,7 +213,7 @@ def simulate(
     unstable = unstable_rows(table)
     if unstable.any():
         raise InputError(stability_error(table, unstable))
-    results = run_table(table, dtype=dtype, chunk_size=chunk_size)
+    results = run_table(table, dtype=dtype, chunk_size=chunk_size, devices=devices)
     return results_frame(table, results, per_aircraft)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from typing import Any
 
@@ -102,6 +103,7 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         default="float32",
         help="floating-point precision of the run (default float32)",
     )
+    _add_devices(p)
     p.add_argument(
         "--format",
         choices=("table", "json", "csv"),
@@ -109,6 +111,29 @@ def _add_common(p: argparse.ArgumentParser) -> None:
         dest="fmt",
         help="output format: an aligned table, JSON (a list of row objects, NaN as null) or CSV",
     )
+
+
+def _add_devices(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--devices",
+        type=int,
+        metavar="N",
+        help="local devices that share each batch (default: all; on a CPU, one per core)",
+    )
+
+
+def start_devices(requested: int | None) -> None:
+    """Before JAX starts: give the CPU backend one device per core (or ``requested``), so that
+    a batch is split over every core. Does nothing once JAX has started (e.g. under pytest)."""
+    import jax
+
+    if requested is not None and requested < 1:
+        raise InputError(f"--devices = {requested}: must be >= 1")
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    try:
+        jax.config.update("jax_num_cpu_devices", max(requested or 1, cores or 1))
+    except RuntimeError:  # JAX already started: keep its devices; `devices` is checked later
+        pass
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -153,6 +178,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
     sweep.add_argument("--csv", action="store_true", help="also write one CSV of the whole table")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_devices(sweep)
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
     return parser
@@ -198,6 +224,7 @@ def _run(args) -> str:
         params=args.params,
         precision=args.precision,
         per_aircraft=args.per_aircraft,
+        devices=args.devices,
     )
     extra = [c for c in frame.columns if c.startswith("aircraft_")]
     return emit(frame, args.fmt, list(TABLE_COLUMNS) + extra)
@@ -225,6 +252,7 @@ def _sweep(args) -> str:
         params=args.params,
         csv=args.csv,
         quiet=args.quiet,
+        devices=args.devices,
     )
     return json.dumps(manifest, indent=2)
 
@@ -253,6 +281,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        if hasattr(args, "devices"):
+            start_devices(args.devices)
         text = {"run": _run, "sweep": _sweep, "params": _params}[args.command](args)
     except InputError as err:
         print(f"touchdown: error: {err}", file=sys.stderr)

@@ -321,11 +321,11 @@ def parse_shard(text: str | None) -> tuple[int, int]:
     return index, count
 
 
-def _device_kind() -> str:
-    import jax
+def _device_kind(devices: int | None) -> str:
+    from touchdown.batch import local_devices
 
-    devices = jax.devices()
-    return f"{len(devices)} x {devices[0].device_kind}"
+    used = local_devices(devices)
+    return f"{len(used)} x {used[0].device_kind}"
 
 
 def _progress(done: int, total: int, started: float, quiet: bool) -> None:
@@ -357,11 +357,14 @@ def run_sweep(
     params: str | Path | None = None,
     csv: bool = False,
     quiet: bool = False,
+    devices: int | None = None,
 ) -> dict[str, Any]:
-    """Run a sweep into ``out``; returns the manifest (also written as ``manifest.json``).
+    """Run a sweep into ``out``; returns the manifest (also written as ``_manifest.json``).
 
-    Rows whose thermal step is unstable are written with status ``unstable`` without running;
-    rows that fail (NaN) carry status ``nan``; the sweep always continues.
+    Each chunk is split over ``devices`` local devices (None: all); the split does not change
+    the numbers, so it is not part of the run hash that ``resume`` checks. Rows whose thermal
+    step is unstable are written with status ``unstable`` without running; rows that fail (NaN)
+    carry status ``nan``; the sweep always continues.
     """
     import jax
     import pyarrow as pa
@@ -372,6 +375,7 @@ def run_sweep(
     precision = precision or spec.precision
     chunk_size = chunk_size or spec.chunk_size
     dtype = resolve_dtype(precision)
+    device = _device_kind(devices)  # checks `devices` before any work
     design = spec.design()
     table = build_table(_parameters(design), preset=preset, params=params, overrides=spec.fixed)
     unstable = unstable_rows(table)
@@ -410,7 +414,9 @@ def run_sweep(
         rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
         chunk = table.iloc[rows].reset_index(drop=True)
         chunk.attrs = table.attrs
-        results = run_table(chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows])
+        results = run_table(
+            chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows], devices=devices
+        )
         frame = results_frame(chunk, results)
         frame.insert(0, "case_id", np.arange(rows.start, rows.stop, dtype=np.int64))
         for label in LABELS:
@@ -428,7 +434,7 @@ def run_sweep(
             "touchdown.preset": preset,
             "touchdown.precision": precision,
             "touchdown.jax_version": jax.__version__,
-            "touchdown.device": _device_kind(),
+            "touchdown.device": device,
             "touchdown.case_id_range": f"{rows.start},{rows.stop}",
         }
         arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
@@ -456,7 +462,7 @@ def run_sweep(
         "wall_s": round(wall, 3),
         "rows_per_s": round(ran / wall, 1) if wall > 0 and ran else None,
         "precision": precision,
-        "device": _device_kind(),
+        "device": device,
     }
     (out / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
     if csv:
