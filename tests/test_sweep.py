@@ -148,6 +148,37 @@ def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
     assert list(frame["status"]) == list(api["status"])
 
 
+def test_history_files_hold_the_time_series_of_the_chosen_cases(tmp_path):
+    from touchdown.cli import main
+
+    spec = write(tmp_path, GRID)
+    out = tmp_path / "out"
+    assert main(["sweep", str(spec), "--out", str(out), "--history", "1,4", "--quiet"]) == 0
+    manifest = json.loads((out / "_manifest.json").read_text())
+    assert manifest["histories"] == {
+        "1": "_history/case-000001.parquet",
+        "4": "_history/case-000004.parquet",
+    }
+    assert len(pd.read_parquet(out)) == 6  # dataset readers skip the _history folder
+    frame = read_dataset(out)
+    history = td.read_history(out / "_history" / "case-000004.parquet")
+    # 500 thermal steps of 0.2 ms: every 4th (the first divisor giving <= 200), plus t = 0
+    assert history["time_s"].shape == (126,)
+    assert history["temperature_c"].shape == (126, 32, 8)
+    assert history["reported_temp_c"].shape == (126, 32)
+    row = frame.iloc[4]
+    np.testing.assert_allclose(
+        history["friction_energy_j"][-1], row["friction_energy_j"], rtol=1e-5
+    )
+    np.testing.assert_allclose(history["wear_g"][-1], row["wear_g"], rtol=1e-5)
+    assert history["reported_temp_c"].max() <= row["peak_temp_c"] + 1e-3
+    meta = pq.read_schema(out / "_history" / "case-000004.parquet").metadata
+    assert meta[b"touchdown.case_id"] == b"4"
+    with pytest.raises(td.InputError, match=r"case id 6 is not in the sweep: must be in \[0, 5\]"):
+        run_sweep(load_spec(spec), tmp_path / "bad", history=(6,), quiet=True)
+    assert not (tmp_path / "bad" / "_history").exists()
+
+
 def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
     text = SMALL_FIXED + '\n[axes."numerics.thermal_every"]\nvalues = [10, 400]\n'
     out = tmp_path / "out"

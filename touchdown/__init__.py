@@ -4,6 +4,8 @@ Public API (everything else may change):
 
 - :func:`simulate` / :func:`simulate_history`: run scenarios, get a DataFrame / time histories.
 - :func:`build_table`: the resolved, validated design table behind a call.
+- :func:`load_spec`, :func:`run_sweep`, :func:`read_dataset`, :func:`read_history`: sweeps from
+  TOML definitions into parquet datasets, and reading them back.
 - :func:`batched_kernel`, :func:`simulate_scenario`, :class:`Params`, :class:`Config`: the pure
   JAX functions and pytrees, for gradients and custom batching.
 - :data:`REGISTRY`, :data:`SURFACES`: parameter metadata (dotted names, units, ranges) and
@@ -17,6 +19,7 @@ from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_
 from touchdown.scenarios import InputError, build_table, load_param_file, preset_names
 from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, simulate_scenario
 from touchdown.surfaces import SURFACES
+from touchdown.sweep import load_spec, read_dataset, read_history, run_sweep
 
 try:
     __version__ = version("touchdown")
@@ -35,10 +38,14 @@ __all__ = [
     "batched_kernel",
     "build_table",
     "load_param_file",
+    "load_spec",
     "params_batch",
     "params_from_flat",
     "params_to_flat",
     "preset_names",
+    "read_dataset",
+    "read_history",
+    "run_sweep",
     "simulate",
     "simulate_history",
     "simulate_scenario",

@@ -217,32 +217,45 @@ def simulate(
     return results_frame(table, results, per_aircraft)
 
 
+def default_history_every(config: Config, snapshots: int = 200) -> int:
+    """The smallest divisor of the thermal step count giving at most ``snapshots`` snapshots."""
+    n = config.n_thermal
+    return next(d for d in range(1, n + 1) if n % d == 0 and n // d <= snapshots)
+
+
+def history_rows(table: pd.DataFrame, *, dtype, every: int | None = None) -> list[dict]:
+    """Time histories of the rows of a resolved table, one dict of arrays per row (see
+    :func:`simulate_history`); ``every`` None picks :func:`default_history_every`."""
+    histories = []
+    for i in range(len(table)):
+        row = table.iloc[[i]]
+        config = config_from_flat(row.iloc[0][list(STATIC_NAMES)].to_dict())
+        step = default_history_every(config) if every is None else every
+        if step < 1 or config.n_thermal % step:
+            raise InputError(
+                f"every = {step} is not allowed: must divide the {config.n_thermal} thermal steps"
+            )
+        _, history = batched_kernel(config, step)(params_batch(row, dtype))
+        histories.append({k: np.asarray(v)[0] for k, v in jax.device_get(history).items()})
+    return histories
+
+
 def simulate_history(
     scenarios: Any = None,
     *,
-    every: int = 10,
+    every: int | None = None,
     preset: str = "default",
     params: str | Path | Mapping[str, Any] | None = None,
     overrides: Mapping[str, Any] | None = None,
     precision: str | None = None,
 ) -> list[dict[str, np.ndarray]]:
     """Time histories of a few scenarios (one dict per row), a snapshot every ``every`` thermal
-    steps: time, load, friction force, omega and free-rolling omega, slip, axle and body
-    displacement, friction flux, energies, wear, the reported temperature per column
-    ``(time, n_theta)`` and the tread field ``(time, n_theta, n_z)``."""
+    steps (None: at most 200 snapshots): time, load, friction force, omega and free-rolling omega,
+    slip, axle and body displacement, friction flux, energies, wear, the reported temperature per
+    column ``(time, n_theta)`` and the tread field ``(time, n_theta, n_z)``."""
     dtype = resolve_dtype(precision)
     table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
     unstable = unstable_rows(table)
     if unstable.any():
         raise InputError(stability_error(table, unstable))
-    histories = []
-    for i in range(len(table)):
-        row = table.iloc[[i]]
-        config = config_from_flat(row.iloc[0][list(STATIC_NAMES)].to_dict())
-        if every < 1 or config.n_thermal % every:
-            raise InputError(
-                f"every = {every} is not allowed: must divide the {config.n_thermal} thermal steps"
-            )
-        _, history = batched_kernel(config, every)(params_batch(row, dtype))
-        histories.append({k: np.asarray(v)[0] for k, v in jax.device_get(history).items()})
-    return histories
+    return history_rows(table, dtype=dtype, every=every)

@@ -178,6 +178,12 @@ def build_parser() -> argparse.ArgumentParser:
     sweep.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
     sweep.add_argument("--csv", action="store_true", help="also write one CSV of the whole table")
     sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    sweep.add_argument(
+        "--history",
+        metavar="CASE_IDS",
+        help="comma-separated case ids whose time histories are also written to "
+        "DIR/_history/case-NNNNNN.parquet",
+    )
     _add_devices(sweep)
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
@@ -253,8 +259,18 @@ def _sweep(args) -> str:
         csv=args.csv,
         quiet=args.quiet,
         devices=args.devices,
+        history=_case_ids(args.history),
     )
     return json.dumps(manifest, indent=2)
+
+
+def _case_ids(text: str | None) -> tuple[int, ...]:
+    if text is None:
+        return ()
+    ids = _split("history", text)
+    if not all(isinstance(i, float) and i.is_integer() for i in ids):
+        raise InputError(f"--history = {text!r}: must be comma-separated integer case ids")
+    return tuple(int(i) for i in ids)
 
 
 def _params(args) -> str:

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from touchdown.batch import PRECISIONS, resolve_dtype, results_frame, run_table
+from touchdown.batch import PRECISIONS, history_rows, resolve_dtype, results_frame, run_table
 from touchdown.scenarios import InputError, build_table, check_name, unstable_rows
 
 TOP_KEYS = {
@@ -56,6 +56,7 @@ TOP_KEYS = {
 #: names beside the parts start with "_" so that pyarrow, pandas and DuckDB read DIR as a dataset
 MANIFEST = "_manifest.json"
 CSV_NAME = "_all.csv"
+HISTORY_DIR = "_history"
 #: columns of [[cases]] carried into the output as labels, not parameters
 LABELS = ("case",)
 DISTRIBUTIONS = {
@@ -358,13 +359,15 @@ def run_sweep(
     csv: bool = False,
     quiet: bool = False,
     devices: int | None = None,
+    history: tuple[int, ...] = (),
 ) -> dict[str, Any]:
     """Run a sweep into ``out``; returns the manifest (also written as ``_manifest.json``).
 
     Each chunk is split over ``devices`` local devices (None: all); the split does not change
     the numbers, so it is not part of the run hash that ``resume`` checks. Rows whose thermal
     step is unstable are written with status ``unstable`` without running; rows that fail (NaN)
-    carry status ``nan``; the sweep always continues.
+    carry status ``nan``; the sweep always continues. ``history`` case ids also get their time
+    histories in ``out/_history/case-NNNNNN.parquet`` (see :func:`read_history`).
     """
     import jax
     import pyarrow as pa
@@ -379,6 +382,13 @@ def run_sweep(
     design = spec.design()
     table = build_table(_parameters(design), preset=preset, params=params, overrides=spec.fixed)
     unstable = unstable_rows(table)
+    for case in history:
+        if isinstance(case, bool) or not isinstance(case, (int, np.integer)):
+            raise InputError(f"--history: case id {case!r} is not an integer")
+        if not 0 <= case < len(design):
+            raise InputError(
+                f"--history: case id {case} is not in the sweep: must be in [0, {len(design) - 1}]"
+            )
     run_hash = hashlib.sha256(
         json.dumps(
             [spec.hash, precision, chunk_size, preset, _params_text(params)], sort_keys=True
@@ -445,6 +455,19 @@ def run_sweep(
         ran += rows.stop - rows.start
         done_rows += rows.stop - rows.start
         _progress(done_rows, total_rows, started, quiet)
+    histories = _write_histories(
+        out,
+        table,
+        history,
+        unstable,
+        dtype,
+        base_meta={
+            "touchdown.version": __version__,
+            "touchdown.spec_hash": spec.hash,
+            "touchdown.run_hash": run_hash,
+            "touchdown.precision": precision,
+        },
+    )
     wall = time.perf_counter() - started
     dataset = read_dataset(out)
     manifest = {
@@ -463,11 +486,62 @@ def run_sweep(
         "rows_per_s": round(ran / wall, 1) if wall > 0 and ran else None,
         "precision": precision,
         "device": device,
+        "histories": histories,
     }
     (out / MANIFEST).write_text(json.dumps(manifest, indent=2) + "\n")
     if csv:
         dataset.to_csv(out / CSV_NAME, index=False)
     return manifest
+
+
+def _write_histories(out, table, cases, unstable, dtype, base_meta) -> dict[str, str]:
+    """Write the time histories of ``cases``; returns case id -> file name or why not."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    written = {}
+    folder = Path(out) / HISTORY_DIR
+    for case in sorted(set(int(c) for c in cases)):
+        if unstable[case]:
+            written[str(case)] = "not run: the thermal step is unstable for this row"
+            continue
+        series = history_rows(table.iloc[[case]], dtype=dtype)[0]
+        columns, meta = {}, {**base_meta, "touchdown.case_id": str(case)}
+        for name, values in series.items():
+            values = np.asarray(values)
+            if values.ndim == 1:
+                columns[name] = pa.array(values)
+            else:  # a field per snapshot: a fixed-size list column, its shape in the metadata
+                flat = pa.array(values.reshape(-1))
+                columns[name] = pa.FixedSizeListArray.from_arrays(flat, values[0].size)
+                meta[f"touchdown.shape.{name}"] = ",".join(map(str, values.shape[1:]))
+        arrow = pa.table(columns).replace_schema_metadata(meta)
+        folder.mkdir(parents=True, exist_ok=True)
+        final = folder / f"case-{case:06d}.parquet"
+        temporary = folder / f".{final.name}.tmp"
+        pq.write_table(arrow, temporary)
+        os.replace(temporary, final)
+        written[str(case)] = f"{HISTORY_DIR}/{final.name}"
+    return written
+
+
+def read_history(path: str | Path) -> dict[str, np.ndarray]:
+    """A history file written by ``--history`` as arrays with a leading time axis (fields get back
+    their ``(time, n_theta)`` or ``(time, n_theta, n_z)`` shape)."""
+    import pyarrow.parquet as pq
+
+    arrow = pq.read_table(path)
+    meta = {k.decode(): v.decode() for k, v in (arrow.schema.metadata or {}).items()}
+    out = {}
+    for name in arrow.column_names:
+        column = arrow.column(name).combine_chunks()
+        shape = meta.get(f"touchdown.shape.{name}")
+        if shape is None:
+            out[name] = column.to_numpy()
+        else:
+            dims = tuple(int(d) for d in shape.split(","))
+            out[name] = column.flatten().to_numpy().reshape((len(column), *dims))
+    return out
 
 
 def read_dataset(out: str | Path) -> pd.DataFrame:
@@ -495,4 +569,4 @@ def _json_safe(value: Any) -> Any:
     return value
 
 
-__all__ = ["SweepSpec", "load_spec", "read_dataset", "run_sweep"]
+__all__ = ["SweepSpec", "load_spec", "read_dataset", "read_history", "run_sweep"]
