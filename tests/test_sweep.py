@@ -227,3 +227,50 @@ def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
     full = tmp_path / "full"
     subprocess.run([*command, "--out", str(full), "--quiet"], check=True)
     pd.testing.assert_frame_equal(read_dataset(out), read_dataset(full))
+
+
+SOBOL = (
+    SMALL_FIXED
+    + """
+[sample]
+count = 8
+seed = 3
+[sample.bounds]
+prespin = [0.0, 1.0]
+"wear.archard_k" = [2e-4, 8e-4]
+"""
+)
+
+
+def test_sobol_indices_see_what_each_input_can_and_cannot_change(tmp_path, capsys):
+    from touchdown.cli import main
+
+    out = tmp_path / "sobol"
+    args = ["sensitivity", str(write(tmp_path, SOBOL)), "--out", str(out), "--quiet"]
+    assert main([*args, "--metrics", "peak_temp_c,wear_g", "--format", "csv"]) == 0
+    indices = pd.read_csv(out / "_sobol.csv").set_index(["metric", "input"])
+    printed = pd.read_csv(__import__("io").StringIO(capsys.readouterr().out))
+    assert len(printed) == 4
+    assert len(read_dataset(out)) == 8 * (2 + 2)  # Saltelli: N (D + 2) rows
+    # wear does not feed back into the heat: the Archard coefficient cannot move the temperature
+    assert abs(indices.loc[("peak_temp_c", "wear.archard_k"), "ST"]) < 1e-12
+    assert indices.loc[("peak_temp_c", "prespin"), "ST"] > 0.5
+    # wear is linear in it, so it has a share there
+    assert indices.loc[("wear_g", "wear.archard_k"), "ST"] > 0.01
+
+
+@pytest.mark.parametrize(
+    "extra, words",
+    [
+        ("[axes.mu]\nvalues = [0.6, 0.7]\n", r"only varying block is \[sample\]"),
+        ("", "needs a power of two"),
+    ],
+)
+@pytest.mark.filterwarnings("ignore:The balance properties")  # scipy, on the 12-row sample
+def test_sensitivity_refuses_specs_it_cannot_analyse(tmp_path, extra, words):
+    from touchdown.sensitivity import run_sensitivity
+
+    text = SOBOL.replace("count = 8", "count = 8" if extra else "count = 12") + extra
+    with pytest.raises(td.InputError, match=words):
+        run_sensitivity(load_spec(write(tmp_path, text)), tmp_path / "out", quiet=True)
+    assert not (tmp_path / "out").exists()

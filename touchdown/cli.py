@@ -15,6 +15,7 @@ from typing import Any
 
 from touchdown.params import REGISTRY
 from touchdown.scenarios import InputError, check_name
+from touchdown.sensitivity import DEFAULT_METRICS
 from touchdown.surfaces import SURFACES
 
 #: CLI list options -> scenario column, with help text (units)
@@ -136,6 +137,20 @@ def start_devices(requested: int | None) -> None:
         pass
 
 
+def _add_sweep_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--resume", action="store_true", help="rerun only missing chunks")
+    p.add_argument("--shard", metavar="I/N", help="run chunks k with k %% N == I (0 <= I < N) only")
+    p.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
+    p.add_argument(
+        "--precision", choices=("float32", "float64"), help="override the spec's precision"
+    )
+    p.add_argument("--preset", default="default", help="named parameter preset")
+    p.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_devices(p)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="touchdown",
@@ -165,26 +180,30 @@ def build_parser() -> argparse.ArgumentParser:
         "DIR/part-NNNNN.parquet per chunk (atomically) and DIR/_manifest.json.",
     )
     sweep.add_argument("spec", nargs="?", help="sweep TOML file (default: the embedded default)")
-    sweep.add_argument("--out", required=True, metavar="DIR", help="output directory")
-    sweep.add_argument("--resume", action="store_true", help="rerun only missing chunks")
-    sweep.add_argument(
-        "--shard", metavar="I/N", help="run chunks k with k %% N == I (0 <= I < N) only"
-    )
-    sweep.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
-    sweep.add_argument(
-        "--precision", choices=("float32", "float64"), help="override the spec's precision"
-    )
-    sweep.add_argument("--preset", default="default", help="named parameter preset")
-    sweep.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
-    sweep.add_argument("--csv", action="store_true", help="also write one CSV of the whole table")
-    sweep.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_sweep_options(sweep)
     sweep.add_argument(
         "--history",
         metavar="CASE_IDS",
         help="comma-separated case ids whose time histories are also written to "
         "DIR/_history/case-NNNNNN.parquet",
     )
-    _add_devices(sweep)
+    sweep.add_argument("--csv", action="store_true", help="also write one CSV of the whole table")
+    sens = sub.add_parser(
+        "sensitivity",
+        help="Sobol indices of metrics over a sweep's [sample] inputs (SALib, Saltelli design)",
+        description="Run the Saltelli rows for the [sample] bounds of SPEC (count = base size N, "
+        "a power of two; N x (inputs + 2) rows) as a sweep into DIR, then write first-order and "
+        "total Sobol indices with 95%% bootstrap intervals to DIR/_sobol.csv and print them.",
+    )
+    sens.add_argument("spec", help="sweep TOML file with a [sample] block and no other axes")
+    _add_sweep_options(sens)
+    sens.add_argument(
+        "--metrics",
+        default=",".join(DEFAULT_METRICS),
+        metavar="LIST",
+        help=f"comma-separated metrics (default {','.join(DEFAULT_METRICS)})",
+    )
+    sens.add_argument("--format", choices=("table", "json", "csv"), default="table", dest="fmt")
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
     return parser
@@ -236,32 +255,50 @@ def _run(args) -> str:
     return emit(frame, args.fmt, list(TABLE_COLUMNS) + extra)
 
 
-def _sweep(args) -> str:
-    from touchdown.sweep import load_spec, parse_shard, run_sweep
+def _sweep_options(args, spec) -> dict[str, Any]:
+    """The run_sweep options shared by `sweep` and `sensitivity`, checked."""
+    from touchdown.sweep import parse_shard
 
-    spec = load_spec(args.spec)
-    shard = parse_shard(args.shard)
     if args.chunk_size is not None and args.chunk_size < 1:
         raise InputError(f"--chunk-size = {args.chunk_size}: must be >= 1")
     if (args.precision or spec.precision) == "float64":
         import jax
 
         jax.config.update("jax_enable_x64", True)
-    manifest = run_sweep(
-        spec,
-        args.out,
-        resume=args.resume,
-        shard=shard,
-        chunk_size=args.chunk_size,
-        precision=args.precision,
-        preset=args.preset,
-        params=args.params,
-        csv=args.csv,
-        quiet=args.quiet,
-        devices=args.devices,
-        history=_case_ids(args.history),
-    )
+    return {
+        "resume": args.resume,
+        "shard": parse_shard(args.shard),
+        "chunk_size": args.chunk_size,
+        "precision": args.precision,
+        "preset": args.preset,
+        "params": args.params,
+        "quiet": args.quiet,
+        "devices": args.devices,
+    }
+
+
+def _sweep(args) -> str:
+    from touchdown.sweep import load_spec, run_sweep
+
+    spec = load_spec(args.spec)
+    options = _sweep_options(args, spec)
+    history = _case_ids(args.history)
+    manifest = run_sweep(spec, args.out, csv=args.csv, history=history, **options)
     return json.dumps(manifest, indent=2)
+
+
+def _sensitivity(args) -> str:
+    from touchdown.sensitivity import run_sensitivity
+    from touchdown.sweep import load_spec
+
+    spec = load_spec(args.spec)
+    metrics = [m.strip() for m in args.metrics.split(",")]
+    indices, manifest = run_sensitivity(
+        spec, args.out, metrics=metrics, **_sweep_options(args, spec)
+    )
+    if indices.empty:
+        return manifest["sobol"]
+    return emit(indices, args.fmt)
 
 
 def _case_ids(text: str | None) -> tuple[int, ...]:
@@ -299,7 +336,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if hasattr(args, "devices"):
             start_devices(args.devices)
-        text = {"run": _run, "sweep": _sweep, "params": _params}[args.command](args)
+        commands = {"run": _run, "sweep": _sweep, "sensitivity": _sensitivity, "params": _params}
+        text = commands[args.command](args)
     except InputError as err:
         print(f"touchdown: error: {err}", file=sys.stderr)
         return 2
