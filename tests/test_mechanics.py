@@ -1,6 +1,7 @@
 """Gear dynamics, wheel spin-up and friction (MODEL.md sections 4-7)."""
 
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 import pytest
@@ -160,6 +161,14 @@ def test_two_devices_give_the_numbers_of_one(small):
     pd.testing.assert_frame_equal(one, both, check_exact=False, rtol=1e-12, atol=1e-12)
     with pytest.raises(td.InputError, match=r"devices = 3 is not allowed: .* \[1, 2\]"):
         td.simulate(rows, overrides=small, devices=3)
+    # cache-sized sub-batches per device (lax.map) against the whole batch in one vmap
+    table = td.build_table(rows, overrides=small)
+    params = td.params_batch(table, jnp.float64)
+    config = td.batch.config_from_flat(table.iloc[0][list(td.batch.STATIC_NAMES)].to_dict())
+    whole = td.batched_kernel(config, sub_batch=None)(params)[0]
+    pieces = td.batched_kernel(config, sub_batch=2)(params)[0]
+    for name in td.METRICS:
+        np.testing.assert_allclose(whole[name], pieces[name], rtol=1e-12, atol=1e-12)
 
 
 def _gradient_case():

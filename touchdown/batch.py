@@ -57,19 +57,9 @@ def resolve_dtype(precision: str | None):
     return jnp.dtype(precision)
 
 
-@functools.lru_cache(maxsize=64)
-def batched_kernel(config: Config, history_every: int | None = None):
-    """The jitted array function for a batch: ``Params`` with ``(batch,)`` leaves -> (metrics,
-    history) with ``(batch, ...)`` leaves. Differentiable with ``jax.jvp``/``jax.grad``."""
-
-    def one(params: Params):
-        return simulate_scenario(params, config, history_every)
-
-    def batch(params: Params):
-        TRACE_COUNT["n"] += 1
-        return jax.vmap(one)(params)
-
-    return jax.jit(batch)
+#: rows per device that run side by side on a CPU: their tread fields (16 KB a row in float32)
+#: stay in the core's L2 cache (benchmarks/README.md)
+CPU_SUB_BATCH = 64
 
 
 def local_devices(count: int | None = None) -> list:
@@ -95,6 +85,49 @@ def _row_sharding(devices: list):
     """Split the leading (row) axis of every leaf evenly over ``devices``."""
     mesh = jax.sharding.Mesh(np.asarray(devices), ("rows",))
     return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rows"))
+
+
+@functools.lru_cache(maxsize=64)
+def batched_kernel(
+    config: Config,
+    history_every: int | None = None,
+    devices: int | None = None,
+    sub_batch: int | None = -1,
+):
+    """The jitted array function for a batch: ``Params`` with ``(batch,)`` leaves -> (metrics,
+    history) with ``(batch, ...)`` leaves. Differentiable with ``jax.jvp``/``jax.grad``.
+
+    The rows are split evenly over the first ``devices`` local devices (None: all; the batch is
+    padded inside to a multiple of their number), and each device runs its share in sub-batches
+    of ``sub_batch`` rows (``lax.map``; None: all at once; -1: :data:`CPU_SUB_BATCH` on a CPU,
+    all at once on an accelerator). Neither choice changes the numbers.
+    """
+    used = local_devices(devices)
+    if sub_batch == -1:
+        sub_batch = CPU_SUB_BATCH if used[0].platform == "cpu" else None
+    mesh = jax.sharding.Mesh(np.asarray(used), ("rows",))
+    rows = jax.sharding.PartitionSpec("rows")
+
+    def one(params: Params):
+        return simulate_scenario(params, config, history_every)
+
+    def per_device(params: Params):
+        return jax.lax.map(one, params, batch_size=sub_batch)
+
+    # initial values that do not depend on the inputs are not marked as varying over devices;
+    # rows are independent, so the check has nothing to protect here
+    sharded = jax.shard_map(per_device, mesh=mesh, in_specs=rows, out_specs=rows, check_vma=False)
+
+    def batch(params: Params):
+        TRACE_COUNT["n"] += 1
+        n = jax.tree.leaves(params)[0].shape[0]
+        pad = -n % len(used)
+        if pad:  # repeat the last row so that every device gets the same share
+            params = jax.tree.map(lambda x: jnp.concatenate([x, jnp.repeat(x[-1:], pad)]), params)
+        out = sharded(params)
+        return jax.tree.map(lambda x: x[:n], out) if pad else out
+
+    return jax.jit(batch)
 
 
 def params_batch(table: pd.DataFrame, dtype) -> Params:
@@ -142,7 +175,7 @@ def run_table(
         if index.size == 0:
             continue
         config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
-        kernel = batched_kernel(config)
+        kernel = batched_kernel(config, devices=devices)
         size = _bucket(index.size, chunk_size, len(used))
         for start in range(0, index.size, size):
             rows = index[start : start + size]

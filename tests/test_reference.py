@@ -1,0 +1,40 @@
+"""The package against the independent NumPy implementation in benchmarks/numpy_reference.py
+(same model and numerics, written separately, sharing no code): a cross-check of the physics and
+of every metric's bookkeeping."""
+
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import touchdown as td
+
+sys.path.insert(0, str(Path(__file__).parents[1] / "benchmarks"))
+from numpy_reference import simulate as reference  # noqa: E402
+
+ROWS = [
+    {"prespin": 0.0},
+    {"prespin": 0.5, "friction.model": "burckhardt", "surface": "wet_asphalt"},
+    {"prespin": 0.9, "thermal.partition": "contact", "sink_rate": 4.0},
+    {"prespin": 0.2, "thermal.partition": "effusivity", "speed": 60.0, "spin_torque": 500.0},
+    {"prespin": 1.2, "tyre.radius_model": "rigid", "mu": 0.8},
+]
+
+
+@pytest.mark.parametrize("row", ROWS, ids=lambda r: ",".join(f"{k}={v}" for k, v in r.items()))
+def test_package_agrees_with_the_numpy_reference(row, small):
+    model = td.simulate([row], overrides=small, precision="float64").iloc[0]
+    resolved = td.build_table([row], overrides=small).iloc[0].to_dict()
+    ref = reference(resolved)
+    assert model["status"] == ref["status"]
+    assert bool(model["bounced"]) == ref["bounced"]
+    for metric in td.METRICS + td.EXTRA_METRICS:
+        expected = ref[metric]
+        if math.isnan(expected):
+            assert math.isnan(model[metric]), metric
+            continue
+        # identical numerics in float64: only round-off differs (observed <= 1e-12 relative over
+        # 6000 steps); 1e-9 leaves room for other BLAS/CPU orderings
+        np.testing.assert_allclose(model[metric], expected, rtol=1e-9, atol=1e-9, err_msg=metric)
