@@ -1,0 +1,259 @@
+"""An independent NumPy implementation of the touchdown model, for speed and physics comparison.
+
+Written from ``../shared/spec/MODEL.md`` and ``docs/model.md`` (the numerical choices: semi-implicit
+gear and spin steps, thermal sub-stepping, graded depth grid, explicit stencil, reported
+temperature window, Archard wear), sharing no code with the package: it imports nothing from
+``touchdown``. It works the way a user without JAX would: one scenario at a time, a Python loop
+over time steps with scalar mechanics, NumPy arrays for the tread grid.
+
+Input: a mapping of every dotted parameter name to its value for one row (e.g. a row of
+``touchdown.build_table(...)``: only the input resolution is shared, not the model). Output: the
+section-10 metrics under the package's names.
+
+Covered: friction ``constant`` and ``burckhardt``; partitions ``fixed``, ``effusivity`` and
+``contact``; radius models ``deflected`` and ``rigid``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+G = 9.81
+FULL_SKID, SETTLED = 0.95, 0.02
+
+
+def graded_cells(n_z: int, depth: float, dz0: float) -> np.ndarray:
+    """Cell thicknesses dz0 r^i summing to ``depth``: r from bisection on the geometric sum."""
+
+    def excess(r):
+        total = n_z * dz0 if abs(r - 1.0) < 1e-15 else dz0 * (r**n_z - 1.0) / (r - 1.0)
+        return total - depth
+
+    lo, hi = 1.0, 1.0 + 1.0
+    while excess(hi) < 0:
+        hi = 2.0 * hi
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if excess(mid) < 0:
+            lo = mid
+        else:
+            hi = mid
+    cells = dz0 * (0.5 * (lo + hi)) ** np.arange(n_z)
+    return cells * depth / cells.sum()
+
+
+def _friction(vs, p, model):
+    """(F_x / F_R, its derivative in the slip speed, clipped at 0)."""
+    eps, v = p["friction.slip_speed_scale"], p["speed"]
+    th = math.tanh(vs / eps)
+    dth = (1.0 - th * th) / eps
+    if model == "constant":
+        mu, dmu = p["mu"], 0.0
+    else:
+        c1, c2, c3, c4 = (p[f"friction.c{i}"] for i in range(1, 5))
+        lam = abs(vs) / v
+        damp = math.exp(-c4 * lam * v)
+        base = c1 * (1.0 - math.exp(-c2 * lam)) - c3 * lam
+        dmu_dlam = (c1 * c2 * math.exp(-c2 * lam) - c3) * damp - base * c4 * v * damp
+        mu = base * damp
+        sign = 0.0 if vs == 0 else math.copysign(1.0, vs)
+        dmu = dmu_dlam * sign / v
+    return mu * th, max(dmu * th + mu * dth, 0.0)
+
+
+def _patch(load, p):
+    """Contact area, length of the elliptic footprint (width capped at the tyre width)."""
+    area = max(load, 0.0) / p["inflation_pressure"]
+    ratio = p["tyre.footprint_ratio"]
+    width = math.sqrt(4.0 * area / (math.pi * ratio)) if area > 0 else 0.0
+    if width > p["tyre.width"]:
+        return area, 4.0 * area / (math.pi * p["tyre.width"]), p["tyre.width"]
+    return area, ratio * width, width
+
+
+def _crossing(t, dt, before, after, level):
+    den = before - after
+    return t + dt * ((before - level) / den if den != 0 else 0.0)
+
+
+def _shore_hardness_pa(temp, p):
+    shore = p["wear.shore_20"] + (p["wear.shore_200"] - p["wear.shore_20"]) * (temp - 20.0) / 180.0
+    shore = min(max(shore, 40.0), 80.0)
+    return 1e6 * 0.0981 * (56.0 + 7.62336 * shore) / (0.137505 * (254.0 - 2.54 * shore))
+
+
+def _window_mean(values, half):
+    """Mean of the periodic step profile ``values`` over [j + 1/2 - half, j + 1/2 + half]."""
+    n = values.size
+    cum = np.concatenate([[0.0], np.cumsum(values)])
+
+    def integral(x):  # integral of the profile from 0 to x (x may wrap several turns)
+        turns, rest = np.divmod(x, n)
+        cell = np.floor(rest).astype(int)
+        return turns * cum[-1] + cum[cell] + (rest - cell) * values[cell]
+
+    centre = np.arange(n) + 0.5
+    return (integral(centre + half) - integral(centre - half)) / (2.0 * half)
+
+
+def simulate(p: dict) -> dict:
+    """One touchdown from first contact to ``numerics.t_end``; the metrics as a dict."""
+    dt, every = p["numerics.dt"], int(p["numerics.thermal_every"])
+    n_theta, n_z = int(p["numerics.n_theta"]), int(p["numerics.n_z"])
+    n_thermal = round(p["numerics.t_end"] / (dt * every))
+    dt_th = dt * every
+    friction_model, partition = p["friction.model"], p["thermal.partition"]
+    rigid = p["tyre.radius_model"] == "rigid"
+
+    v, m, mw = p["speed"], p["mass"], p["gear.wheel_mass"]
+    k, c = p["gear.strut_stiffness"], p["gear.strut_damping"]
+    kt, ct = p["tyre.vertical_stiffness"], p["tyre.vertical_damping"]
+    big_r, inertia, torque = p["tyre.radius"], p["tyre.inertia"], p["spin_torque"]
+    weight = m * (1.0 - p["gear.lift_fraction"]) * G
+    sharp_slip, sharp_peak = p["numerics.slip_sharpness"], p["numerics.peak_sharpness"]
+
+    kr, rho, cp = (p[f"thermal.tread_{q}"] for q in ("conductivity", "density", "specific_heat"))
+    cells = graded_cells(n_z, p["numerics.depth"], p["numerics.dz0"])
+    cap = rho * cp * cells  # heat capacity per unit area [J/(m^2 K)]
+    link = kr / (0.5 * (cells[:-1] + cells[1:]))
+    tops = np.concatenate([[0.0], np.cumsum(cells)[:-1]])
+    weights = np.clip(p["thermal.report_depth"] - tops, 0.0, cells) / p["thermal.report_depth"]
+    arc = 2.0 * math.pi * big_r / n_theta
+    circumference = 2.0 * math.pi * big_r
+    strip = p["thermal.band_width"]
+    if strip <= 0:
+        strip = _patch((m * (1.0 - p["gear.lift_fraction"]) + mw) * G, p)[2]
+    e_runway = math.sqrt(
+        p["thermal.runway_conductivity"]
+        * p["thermal.runway_density"]
+        * p["thermal.runway_specific_heat"]
+    )
+    e_tread = math.sqrt(kr * rho * cp)
+
+    def radius(deflection):
+        return big_r if rigid else big_r - max(deflection, 0.0) / 3.0
+
+    def load_of(d, vd):
+        return max(kt * d + ct * vd, 0.0) if d > 0 else 0.0
+
+    y = d = 0.0
+    vy = vd = p["sink_rate"]
+    omega = p["prespin"] * v / big_r
+    phi = 0.0
+    slip = abs(v - big_r * omega) / v
+    t0 = p["t_tread0"]
+    field = np.full((n_z, n_theta), t0)
+    out = dict(
+        peak_load_n=0.0, time_of_peak_load_s=0.0, max_omega_rad_s=omega, min_omega_rad_s=omega,
+        max_slip=slip, full_skid_time_s=0.0 if slip < FULL_SKID else math.nan, skid_time_s=0.0,
+        smooth_skid_time_s=0.0, slip_distance_m=0.0, friction_energy_j=0.0, bounced=False,
+        peak_temp_c=t0, time_of_peak_temp_s=0.0, peak_surface_temp_c=t0, tread_energy_j=0.0,
+        convection_loss_j=0.0, wear_g=0.0, peak_wear_rate_g_s=0.0,
+    )  # fmt: skip
+    lse_max, lse_sum, hot = t0, 0.0, t0
+    step = 0
+    for _ in range(n_thermal):
+        heat = area_dt = length_dt = rotation_dt = slip_work = 0.0
+        for _ in range(every):
+            time = step * dt
+            load = load_of(d, vd)
+            strut = k * (y - d) + c * (vy - vd)
+            r_e = radius(d)
+            vy += dt * (weight - strut) / m
+            vd += dt * (G + (strut - load) / mw)
+            y += dt * vy
+            d += dt * vd
+            f, df = _friction(v - r_e * omega, p, friction_model)
+            d_omega = dt * (load * f * r_e + torque) / (inertia + dt * load * r_e * r_e * df)
+            force = load * (f - df * r_e * d_omega)
+            omega_mid = omega + 0.5 * d_omega
+            omega += d_omega
+            vs_mid = v - r_e * omega_mid
+            area, length, _ = _patch(load, p)
+            new_slip = abs(v - radius(d) * omega) / v
+            if load > out["peak_load_n"]:
+                out["peak_load_n"], out["time_of_peak_load_s"] = load, time
+            out["max_omega_rad_s"] = max(out["max_omega_rad_s"], omega)
+            out["min_omega_rad_s"] = min(out["min_omega_rad_s"], omega)
+            out["max_slip"] = max(out["max_slip"], new_slip)
+            if math.isnan(out["full_skid_time_s"]) and slip >= FULL_SKID > new_slip:
+                out["full_skid_time_s"] = _crossing(time, dt, slip, new_slip, FULL_SKID)
+            if slip >= SETTLED > new_slip:
+                out["skid_time_s"] = _crossing(time, dt, slip, new_slip, SETTLED)
+            out["smooth_skid_time_s"] += dt / (1.0 + math.exp(-(new_slip - SETTLED) / sharp_slip))
+            out["slip_distance_m"] += dt * abs(vs_mid)
+            out["friction_energy_j"] += dt * force * vs_mid
+            out["bounced"] |= d <= 0
+            heat += dt * force * vs_mid
+            area_dt += dt * area
+            length_dt += dt * length
+            rotation_dt += dt * (phi + 0.5 * dt * omega_mid)
+            slip_work += dt * load * abs(vs_mid)
+            phi += dt * omega_mid
+            slip = new_slip
+            step += 1
+
+        # one tread step with the means over the interval
+        area, length, rotation = area_dt / dt_th, length_dt / dt_th, rotation_dt / dt_th
+        flux = heat / dt_th / area if area != 0 else 0.0
+        half = 0.5 * min(length, 0.5 * circumference)
+        start = (big_r * rotation + 0.5 * circumference) % circumference + arc * np.arange(n_theta)
+        start = np.where(start >= circumference, start - circumference, start)
+        start -= 0.5 * circumference
+        overlap = np.maximum(np.minimum(start + arc, half) - np.maximum(start, -half), 0.0)
+        total = overlap.sum()
+        share = overlap / total if total != 0 else np.zeros(n_theta)
+        under = area * share / (arc * strip)  # share of each column's strip under the patch
+        if partition == "fixed":
+            source, uptake = under * p["thermal.eta"] * flux, np.zeros(n_theta)
+        elif partition == "effusivity":
+            source, uptake = under * flux * e_tread / (e_tread + e_runway), np.zeros(n_theta)
+        else:
+            resistance = math.sqrt(max(length / v, 0.0)) / (0.5 * math.sqrt(math.pi) * e_runway)
+            conductance = 1.0 / (resistance + cells[0] / (2.0 * kr))
+            source = under * conductance * (flux * resistance + p["t_runway"])
+            uptake = under * conductance
+        convection = p["thermal.h_air"] * (1.0 - overlap / arc) * (field[0] - p["t_air"])
+        down = link[:, None] * (field[:-1] - field[1:])
+        new = field.copy()
+        new[:-1] -= dt_th * down / cap[:-1, None]
+        new[1:] += dt_th * down / cap[1:, None]
+        # surface cell: explicit in the field, implicit in its own runway uptake
+        new[0] = (new[0] + dt_th * (source - convection) / cap[0]) / (1.0 + dt_th * uptake / cap[0])
+        into = source - uptake * new[0]
+        field = new
+        surface = field[0] + (into - convection) * cells[0] / (2.0 * kr)
+        reported = _window_mean(weights @ field, 0.5 * p["thermal.report_length"] / arc)
+        hottest = reported.max()
+        worn = rho * p["wear.archard_k"] * slip_work / _shore_hardness_pa(hot, p)
+        new_max = max(lse_max, hottest)
+        lse_sum = (
+            lse_sum * math.exp((lse_max - new_max) / sharp_peak)
+            + np.exp((reported - new_max) / sharp_peak).sum()
+        )
+        lse_max = new_max
+        if hottest > out["peak_temp_c"]:
+            out["peak_temp_c"], out["time_of_peak_temp_s"] = hottest, step * dt
+        out["peak_surface_temp_c"] = max(out["peak_surface_temp_c"], surface.max())
+        out["tread_energy_j"] += dt_th * arc * strip * into.sum()
+        out["convection_loss_j"] += dt_th * arc * strip * convection.sum()
+        out["wear_g"] += 1e3 * worn
+        out["peak_wear_rate_g_s"] = max(out["peak_wear_rate_g_s"], 1e3 * worn / dt_th)
+        hot = hottest
+
+    final_load = load_of(d, vd)
+    if final_load > out["peak_load_n"]:
+        out["peak_load_n"], out["time_of_peak_load_s"] = final_load, step * dt
+    settled = slip < SETTLED
+    if not settled:
+        out["skid_time_s"] = math.nan
+    out["full_skid_distance_m"] = v * out["full_skid_time_s"]
+    out["skid_distance_m"] = v * out["skid_time_s"]
+    out["smooth_peak_temp_c"] = lse_max + sharp_peak * math.log(lse_sum)
+    out["final_omega_rad_s"], out["final_slip"] = omega, slip
+    out["tread_heat_stored_j"] = arc * strip * float(((field - t0) * cap[:, None]).sum())
+    finite = math.isfinite(omega) and bool(np.isfinite(field).all())
+    out["status"] = ("ok" if settled else "not_settled") if finite else "nan"
+    return out
