@@ -11,7 +11,9 @@ Input: a mapping of every dotted parameter name to its value for one row (e.g. a
 section-10 metrics under the package's names.
 
 Covered: friction ``constant`` and ``burckhardt``; partitions ``fixed``, ``effusivity`` and
-``contact``; radius models ``deflected`` and ``rigid``.
+``contact``; radius models ``deflected`` and ``rigid``; the rigid wheel, the linear strut, no
+temperature-dependent friction, no rig (the model options of issue 4 are tested against their own
+analytic cases in ``tests/test_options.py``).
 """
 
 from __future__ import annotations
@@ -100,6 +102,14 @@ def _window_mean(values, half):
 
 def simulate(p: dict) -> dict:
     """One touchdown from first contact to ``numerics.t_end``; the metrics as a dict."""
+    for option, default in (
+        ("tyre.wheel_model", "rigid"),
+        ("gear.strut_model", "linear"),
+        ("friction.temperature_model", "off"),
+        ("rig.mode", "off"),
+    ):
+        if p.get(option, default) != default:
+            raise NotImplementedError(f"the NumPy reference covers {option} = {default} only")
     dt, every = p["numerics.dt"], int(p["numerics.thermal_every"])
     n_theta, n_z = int(p["numerics.n_theta"]), int(p["numerics.n_z"])
     n_thermal = round(p["numerics.t_end"] / (dt * every))
@@ -254,6 +264,10 @@ def simulate(p: dict) -> dict:
     out["smooth_peak_temp_c"] = lse_max + sharp_peak * math.log(lse_sum)
     out["final_omega_rad_s"], out["final_slip"] = omega, slip
     out["tread_heat_stored_j"] = arc * strip * float(((field - t0) * cap[:, None]).sum())
+    # one rigid wheel: the tread ring is the rim
+    out["max_omega_ring_rad_s"] = out["max_omega_rad_s"]
+    out["min_omega_ring_rad_s"] = out["min_omega_rad_s"]
+    out["max_slip_ring"] = out["max_slip"]
     finite = math.isfinite(omega) and bool(np.isfinite(field).all())
     out["status"] = ("ok" if settled else "not_settled") if finite else "nan"
     return out

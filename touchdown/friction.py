@@ -32,10 +32,37 @@ def force_per_load(slip_speed, params: Params, config: Config):
     return friction_coefficient(slip_speed, params, config) * regularised_sign
 
 
-def spin_step(omega, load, rolling_radius, params: Params, config: Config, dt, drive_torque):
+def temperature_factor(surface_temperature, params: Params, config: Config):
+    """Friction factor of a hot tread, multiplying mu (MODEL.md section 7).
+
+    ``off``: 1. ``exponential``: floor + (1 - floor) exp(-max(T_s - T_ref, 0) / T_scale) with T_s
+    [degC] the surface temperature under the patch: 1 up to ``friction.temp_ref``, then falling
+    towards ``friction.temp_floor`` over ``friction.temp_scale`` kelvin (rubber softening, then
+    reversion and decomposition of the surface layer). The form and defaults are an assumption.
+    """
+    if config.friction_temperature == "off":
+        return 1.0 + 0.0 * surface_temperature
+    f = params.friction
+    excess = jnp.maximum(surface_temperature - f.temp_ref, 0.0)
+    return f.temp_floor + (1.0 - f.temp_floor) * jnp.exp(-excess / f.temp_scale)
+
+
+def spin_step(
+    omega,
+    load,
+    rolling_radius,
+    params: Params,
+    config: Config,
+    dt,
+    drive_torque,
+    *,
+    inertia=None,
+    mu_factor=1.0,
+):
     """Advance wheel speed omega [rad/s] by ``dt`` under friction and a drive torque [N m].
 
-    I omega' = F_x r_e + drive_torque, with f linearised around the current slip speed
+    I omega' = F_x r_e + drive_torque (I: ``inertia``, default ``tyre.inertia``; F_x scaled by
+    ``mu_factor``, see :func:`temperature_factor`), with f linearised around the current slip speed
     (f(v_s + dv) ~ f + f' dv, dv = -r_e d_omega): the backward-Euler-like step stays stable as
     v_eps -> 0 while the step itself remains explicit. f' is clipped at 0 so a falling
     friction curve never weakens the implicit damping.
@@ -45,10 +72,12 @@ def spin_step(omega, load, rolling_radius, params: Params, config: Config, dt, d
     """
     slip_speed = params.landing.speed - rolling_radius * omega
     f, df = jax.jvp(
-        lambda vs: force_per_load(vs, params, config), (slip_speed,), (1.0 + 0.0 * slip_speed,)
+        lambda vs: mu_factor * force_per_load(vs, params, config),
+        (slip_speed,),
+        (1.0 + 0.0 * slip_speed,),
     )
     df = jnp.maximum(df, 0.0)
-    inertia = params.tyre.inertia
+    inertia = params.tyre.inertia if inertia is None else inertia
     delta_omega = (
         dt
         * (load * f * rolling_radius + drive_torque)

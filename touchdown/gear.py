@@ -6,6 +6,11 @@ deflection; the tyre just touches at t = 0), s = y - delta the strut compression
     m   y''     = m g (1 - lift) - k s - c s'
     m_w delta'' = m_w g + k s + c s' - F_R
     F_R = max(k_t delta + c_t delta', 0) while delta > 0, else 0
+
+The strut force is linear (k s + c s') or, with ``gear.strut_model = polytropic``, a polytropic
+gas spring with preload and orifice damping, A p0 (V0 / (V0 - A s))^n + c_q s' |s'|, acting only
+while s > 0: at full extension a stiff top-out stop (k_stop s for s < 0) holds the strut, so the
+preload never pushes the wheel down at t = 0.
 """
 
 from __future__ import annotations
@@ -46,14 +51,43 @@ def tyre_load(state: GearState, params: Params):
     return jnp.where(state.axle > 0, jnp.maximum(raw, 0.0), 0.0)
 
 
-def strut_force(state: GearState, params: Params):
-    """Force of the linear oleo [N], pushing body up and axle down."""
+def gas_spring_force(compression, params: Params):
+    """Polytropic gas force A p0 (V0 / (V0 - A s))^n [N] at compression s > 0 [m]; the gas
+    volume is kept above 1e-3 V0 (the strut bottoms out long before)."""
+    g = params.gear
+    volume = jnp.maximum(g.strut_gas_volume - g.strut_area * compression, 1e-3 * g.strut_gas_volume)
+    return (
+        g.strut_area
+        * g.strut_preload_pressure
+        * (g.strut_gas_volume / volume) ** (g.strut_polytropic_index)
+    )
+
+
+def strut_force(state: GearState, params: Params, strut_model: str = "linear"):
+    """Force of the oleo [N], pushing body up and axle down (see the module docstring)."""
+    g = params.gear
     compression = state.body - state.axle
     rate = state.body_velocity - state.axle_velocity
-    return params.gear.strut_stiffness * compression + params.gear.strut_damping * rate
+    if strut_model == "linear":
+        return g.strut_stiffness * compression + g.strut_damping * rate
+    orifice = g.strut_orifice_damping * rate * jnp.abs(rate)
+    extended = compression > 0
+    spring = jnp.where(
+        extended,
+        gas_spring_force(jnp.where(extended, compression, 0.0), params),
+        g.strut_stop_stiffness * compression,
+    )
+    return spring + orifice
 
 
-def gear_step(state: GearState, params: Params, dt, *, axle_clamped: bool = False):
+def gear_step(
+    state: GearState,
+    params: Params,
+    dt,
+    *,
+    axle_clamped: bool = False,
+    strut_model: str = "linear",
+):
     """One semi-implicit (symplectic) Euler step of length ``dt`` [s].
 
     Velocities are updated with the forces at the current positions, then positions with the new
@@ -63,7 +97,7 @@ def gear_step(state: GearState, params: Params, dt, *, axle_clamped: bool = Fals
         (new state, tyre load F_R [N] used in this step).
     """
     load = tyre_load(state, params)
-    strut = strut_force(state, params)
+    strut = strut_force(state, params, strut_model)
     body_weight = params.landing.mass * (1.0 - params.gear.lift_fraction) * G
     body_accel = (body_weight - strut) / params.landing.mass
     axle_accel = G + (strut - load) / params.gear.wheel_mass

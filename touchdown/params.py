@@ -131,6 +131,29 @@ class Gear:
     lift_fraction: Any = _param(
         "gear.lift_fraction", 0.0, "-", "share of weight carried by the wing", 0.0, 1.0
     )
+    strut_area: Any = _positive(
+        "gear.strut_area", 0.015, "m^2", "oleo piston area A (`polytropic`)", 1.0
+    )
+    strut_preload_pressure: Any = _positive(
+        "gear.strut_preload_pressure", 3.0e6, "Pa", "gas pressure p0 fully extended", 1e8
+    )
+    strut_gas_volume: Any = _positive(
+        "gear.strut_gas_volume", 6.3e-3, "m^3", "gas volume V0 fully extended", 1.0
+    )
+    strut_polytropic_index: Any = _param(
+        "gear.strut_polytropic_index", 1.1, "-", "polytropic exponent n of the gas", 1.0, 1.4
+    )
+    strut_orifice_damping: Any = _param(
+        "gear.strut_orifice_damping",
+        1.4e5,
+        "N s^2/m^2",
+        "orifice damping c_q: force c_q s' |s'| (`polytropic`)",
+        0.0,
+        1e9,
+    )
+    strut_stop_stiffness: Any = _positive(
+        "gear.strut_stop_stiffness", 1e8, "N/m", "top-out stop stiffness (`polytropic`)", 1e11
+    )
     main_wheels: Any = _param(
         "gear.main_wheels",
         16.0,
@@ -158,6 +181,27 @@ class Tyre:
         "tyre.footprint_ratio", 1.6, "-", "contact ellipse length / width", 10.0
     )
     inertia: Any = _positive("tyre.inertia", 31.4, "kg m^2", "wheel spin inertia I", 1e4)
+    rim_inertia_fraction: Any = _param(
+        "tyre.rim_inertia_fraction",
+        0.27,
+        "-",
+        "rim share I_rim / I of the spin inertia (`ring`)",
+        0.0,
+        1.0,
+        lo_open=True,
+        hi_open=True,
+    )
+    sidewall_stiffness: Any = _positive(
+        "tyre.sidewall_stiffness", 5e6, "N m/rad", "torsional stiffness k_theta (`ring`)", 1e10
+    )
+    sidewall_damping: Any = _param(
+        "tyre.sidewall_damping",
+        5e3,
+        "N m s/rad",
+        "torsional damping c_theta (`ring`)",
+        0.0,
+        1e7,
+    )
     rim_radius: Any = _positive("tyre.rim_radius", 0.255, "m", "rim radius (approach phase)", 3.0)
 
 
@@ -172,6 +216,25 @@ class Friction:
     c2: Any = _param("friction.c2", 25.168, "-", "Burckhardt C2 (default: from surface)", 0.0, 1e3)
     c3: Any = _param("friction.c3", 0.5373, "-", "Burckhardt C3 (default: from surface)", 0.0, 5.0)
     c4: Any = _param("friction.c4", 0.0, "s/m", "Burckhardt speed decay C4", 0.0, 1.0)
+    temp_ref: Any = _param(
+        "friction.temp_ref",
+        100.0,
+        "degC",
+        "surface temperature where friction starts to fall (`exponential`)",
+        -60.0,
+        1000.0,
+    )
+    temp_scale: Any = _positive(
+        "friction.temp_scale", 200.0, "K", "e-folding scale of the fall (`exponential`)", 1e4
+    )
+    temp_floor: Any = _param(
+        "friction.temp_floor",
+        0.3,
+        "-",
+        "friction factor of a very hot surface (`exponential`; 1 = no effect)",
+        0.0,
+        1.0,
+    )
 
 
 @_pytree
@@ -238,6 +301,14 @@ class Wear:
 
 
 @_pytree
+class Rig:
+    """Laboratory rig (``rig.mode = on``): constant load and sliding speed, prescribed slip."""
+
+    load: Any = _positive("rig.load", 1.0e5, "N", "constant vertical load on the tyre", 1e7)
+    slip: Any = _param("rig.slip", 1.0, "-", "held slip ratio (1 = locked wheel)", 0.0, 1.0)
+
+
+@_pytree
 class Params:
     """All traced parameters of one scenario, grouped as in MODEL.md section 3."""
 
@@ -247,6 +318,7 @@ class Params:
     friction: Friction = dataclasses.field(default_factory=Friction)
     thermal: Thermal = dataclasses.field(default_factory=Thermal)
     wear: Wear = dataclasses.field(default_factory=Wear)
+    rig: Rig = dataclasses.field(default_factory=Rig)
 
 
 # --- static configuration ----------------------------------------------------------------------
@@ -270,6 +342,46 @@ class Config:
         "",
         "how friction heat is shared with the runway",
         choices=("fixed", "effusivity", "contact"),
+        static=True,
+    )
+    wheel_model: str = _param(
+        "tyre.wheel_model",
+        "rigid",
+        "",
+        "wheel: one rigid body, or tread `ring` and rim coupled by the sidewall",
+        choices=("rigid", "ring"),
+        static=True,
+    )
+    prespin_mode: str = _param(
+        "tyre.prespin_mode",
+        "whole",
+        "",
+        "pre-spin of the `whole` wheel, or of the rim only (`rim_only`, `ring`)",
+        choices=("whole", "rim_only"),
+        static=True,
+    )
+    strut_model: str = _param(
+        "gear.strut_model",
+        "linear",
+        "",
+        "oleo: linear spring-damper, or polytropic gas spring with orifice damping",
+        choices=("linear", "polytropic"),
+        static=True,
+    )
+    friction_temperature: str = _param(
+        "friction.temperature_model",
+        "off",
+        "",
+        "friction falling with the tread surface temperature",
+        choices=("off", "exponential"),
+        static=True,
+    )
+    rig_mode: str = _param(
+        "rig.mode",
+        "off",
+        "",
+        "laboratory rig instead of a touchdown: constant rig.load, speed and rig.slip",
+        choices=("off", "on"),
         static=True,
     )
     radius_model: str = _param(
@@ -376,6 +488,7 @@ _GROUPS = {
     "friction": Friction,
     "thermal": Thermal,
     "wear": Wear,
+    "rig": Rig,
 }
 
 

@@ -18,7 +18,7 @@ from jax import lax
 
 from touchdown import thermal, wear
 from touchdown._smooth import safe_divide
-from touchdown.friction import spin_step
+from touchdown.friction import force_per_load, spin_step, temperature_factor
 from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
 from touchdown.params import Config, Params
 from touchdown.tyre import band_width, contact_patch, rolling_radius
@@ -59,6 +59,10 @@ EXTRA_METRICS = (
     "final_slip",
     "tread_heat_stored_j",
     "convection_loss_j",
+    # the tread ring's own speed and slip (`ring` wheel; the rim's are in METRICS)
+    "max_omega_ring_rad_s",
+    "min_omega_ring_rad_s",
+    "max_slip_ring",
 )
 
 
@@ -68,8 +72,10 @@ class State:
     """Carry of the scan: mechanics, tread field and running summaries (dicts of scalars)."""
 
     gear: GearState
-    rotation: Any  # wheel angle phi [rad]
-    omega: Any  # wheel speed [rad/s]
+    rotation: Any  # tread (ring) angle phi [rad]; the tread grid turns with it
+    omega: Any  # tread (ring) speed [rad/s]: friction and heat act here
+    rim_omega: Any  # rim speed [rad/s] (= omega for the rigid wheel)
+    twist: Any  # sidewall twist phi_ring - phi_rim [rad] (0 for the rigid wheel)
     temperature: Any  # tread field [degC], depth-major (n_z, n_theta)
     mech: dict  # running mechanical summaries
     heat: dict  # running thermal and wear summaries
@@ -89,18 +95,31 @@ def _crossing_time(t_prev, dt, before, after, level):
 def _initial_state(params: Params, config: Config, cells) -> State:
     landing = params.landing
     zero = 0.0 * landing.speed
-    gear0 = initial_gear_state(params)
-    omega0 = landing.prespin * landing.speed / params.tyre.radius
+    if config.rig_mode == "on":  # standing on its static deflection, turning at the held slip
+        deflection = params.rig.load / params.tyre.vertical_stiffness
+        gear0 = GearState(deflection, zero, deflection, zero)
+        radius = rolling_radius(deflection, params, config)
+        omega0 = rim0 = (1.0 - params.rig.slip) * landing.speed / radius
+    else:
+        gear0 = initial_gear_state(params)
+        rim0 = landing.prespin * landing.speed / params.tyre.radius
+        rim_only = config.wheel_model == "ring" and config.prespin_mode == "rim_only"
+        omega0 = 0.0 * rim0 if rim_only else rim0
     slip0 = slip_ratio(omega0, gear0.axle, params, config)
+    rim_slip0 = slip_ratio(rim0, gear0.axle, params, config)
+    load0 = params.rig.load if config.rig_mode == "on" else tyre_load(gear0, params)
     temperature = jnp.full((cells.shape[0], config.n_theta), landing.t_tread0, dtype=zero.dtype)
     mech = {
         "step": jnp.zeros((), jnp.int32),
         "slip": slip0,
-        "peak_load": tyre_load(gear0, params),
+        "peak_load": load0,
         "time_of_peak_load": zero,
-        "max_omega": omega0,
-        "min_omega": omega0,
-        "max_slip": slip0,
+        "max_omega": rim0,
+        "min_omega": rim0,
+        "max_slip": rim_slip0,
+        "max_omega_ring": omega0,
+        "min_omega_ring": omega0,
+        "max_slip_ring": slip0,
         "full_skid_time": jnp.where(slip0 < FULL_SKID_SLIP, zero, jnp.nan),
         "skid_time": zero,
         "smooth_skid_time": zero,
@@ -127,8 +146,9 @@ def _initial_state(params: Params, config: Config, cells) -> State:
         "peak_wear_rate": zero,
         "flux": zero,
         "friction_force": zero,
+        "contact_temp": landing.t_tread0,  # surface temperature under the patch [degC]
     }
-    return State(gear0, zero, omega0, temperature, mech, heat)
+    return State(gear0, zero, omega0, rim0, zero, temperature, mech, heat)
 
 
 def _mechanical_step(state: State, params: Params, config: Config) -> State:
@@ -137,17 +157,46 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     m = state.mech
     speed = params.landing.speed
     time = m["step"].astype(speed.dtype) * dt
-    gear_new, load = gear_step(state.gear, params, dt)
     radius = rolling_radius(state.gear.axle, params, config)
-    omega_new, friction_force = spin_step(
-        state.omega, load, radius, params, config, dt, params.landing.spin_torque
-    )
+    factor = temperature_factor(state.heat["contact_temp"], params, config)
+    torque = params.landing.spin_torque
+    if config.rig_mode == "on":  # load, speed and slip held by the rig
+        gear_new, load = state.gear, params.rig.load
+        omega_new = rim_new = state.omega
+        friction_force = (
+            load * factor * force_per_load(speed - radius * state.omega, params, config)
+        )
+        twist_new = state.twist
+    else:
+        gear_new, load = gear_step(state.gear, params, dt, strut_model=config.strut_model)
+        if config.wheel_model == "ring":
+            tyre = params.tyre
+            ring_inertia = (1.0 - tyre.rim_inertia_fraction) * tyre.inertia
+            rim_inertia = tyre.rim_inertia_fraction * tyre.inertia
+            # sidewall torque on the rim (minus on the ring), from the current state
+            coupling = tyre.sidewall_stiffness * state.twist + tyre.sidewall_damping * (
+                state.omega - state.rim_omega
+            )
+            omega_new, friction_force = spin_step(
+                state.omega, load, radius, params, config, dt, -coupling,
+                inertia=ring_inertia, mu_factor=factor,
+            )  # fmt: skip
+            rim_new = state.rim_omega + dt * (coupling + torque) / rim_inertia
+            # symplectic: the twist moves with the new speeds, so the free mode neither grows
+            # nor decays
+            twist_new = state.twist + dt * (omega_new - rim_new)
+        else:
+            omega_new, friction_force = spin_step(
+                state.omega, load, radius, params, config, dt, torque, mu_factor=factor
+            )
+            rim_new, twist_new = omega_new, state.twist
     omega_mid = 0.5 * (state.omega + omega_new)
     slip_speed_mid = speed - radius * omega_mid
     # F_x times the mid-step slip speed makes the discrete friction work obey the energy theorem
     power = friction_force * slip_speed_mid
     area, _, length = contact_patch(load, params)
     slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
+    rim_slip_new = slip_ratio(rim_new, gear_new.axle, params, config)
     full_skid_now = (m["slip"] >= FULL_SKID_SLIP) & (slip_new < FULL_SKID_SLIP)
     settles_now = (m["slip"] >= SETTLED_SLIP) & (slip_new < SETTLED_SLIP)
     sharp = config.slip_sharpness
@@ -156,9 +205,12 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
         "slip": slip_new,
         "peak_load": jnp.maximum(m["peak_load"], load),
         "time_of_peak_load": jnp.where(load > m["peak_load"], time, m["time_of_peak_load"]),
-        "max_omega": jnp.maximum(m["max_omega"], omega_new),
-        "min_omega": jnp.minimum(m["min_omega"], omega_new),
-        "max_slip": jnp.maximum(m["max_slip"], slip_new),
+        "max_omega": jnp.maximum(m["max_omega"], rim_new),
+        "min_omega": jnp.minimum(m["min_omega"], rim_new),
+        "max_slip": jnp.maximum(m["max_slip"], rim_slip_new),
+        "max_omega_ring": jnp.maximum(m["max_omega_ring"], omega_new),
+        "min_omega_ring": jnp.minimum(m["min_omega_ring"], omega_new),
+        "max_slip_ring": jnp.maximum(m["max_slip_ring"], slip_new),
         "full_skid_time": jnp.where(
             jnp.isnan(m["full_skid_time"]) & full_skid_now,
             _crossing_time(time, dt, m["slip"], slip_new, FULL_SKID_SLIP),
@@ -182,7 +234,7 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     }
     heat = {**state.heat, "friction_force": friction_force}
     rotation = state.rotation + dt * omega_mid
-    return State(gear_new, rotation, omega_new, state.temperature, mech, heat)
+    return State(gear_new, rotation, omega_new, rim_new, twist_new, state.temperature, mech, heat)
 
 
 _INTERVAL_KEYS = ("heat_in", "area_dt", "length_dt", "rotation_dt", "slip_work")
@@ -234,9 +286,14 @@ def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
         "peak_wear_rate": jnp.maximum(h["peak_wear_rate"], wear_step / dt),
         "flux": flux,
         "friction_force": h["friction_force"],
+        # what the friction of the next interval sees (explicit coupling, one thermal step late)
+        "contact_temp": jnp.where(jnp.sum(share) > 0, jnp.sum(share * surface), h["contact_temp"]),
     }
     mech = {**m, **{k: 0.0 * m[k] for k in _INTERVAL_KEYS}}
-    return State(state.gear, state.rotation, state.omega, temperature, mech, heat)
+    return State(
+        state.gear, state.rotation, state.omega, state.rim_omega, state.twist, temperature,
+        mech, heat,
+    )  # fmt: skip
 
 
 def _record(state: State, params: Params, config: Config, cells):
@@ -246,9 +303,11 @@ def _record(state: State, params: Params, config: Config, cells):
     arc = 2.0 * jnp.pi * params.tyre.radius / config.n_theta
     return {
         "time_s": m["step"].astype(radius.dtype) * config.dt,
-        "load_n": tyre_load(state.gear, params),
+        "load_n": params.rig.load if config.rig_mode == "on" else tyre_load(state.gear, params),
         "friction_force_n": h["friction_force"],
-        "omega_rad_s": state.omega,
+        "omega_rad_s": state.rim_omega,
+        "ring_omega_rad_s": state.omega,
+        "contact_surface_temp_c": h["contact_temp"],
         "free_rolling_omega_rad_s": params.landing.speed / radius,
         "slip": m["slip"],
         "axle_m": state.gear.axle,
@@ -315,7 +374,8 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
     speed = params.landing.speed
     settled = m["slip"] < SETTLED_SLIP
     # the steps sample the load at their start; the load at t_end completes the closed interval
-    final_load = tyre_load(state.gear, params)
+    rig = config.rig_mode == "on"
+    final_load = params.rig.load if rig else tyre_load(state.gear, params)
     peak_load = jnp.maximum(m["peak_load"], final_load)
     time_of_peak_load = jnp.where(
         final_load > m["peak_load"],
@@ -352,10 +412,14 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
         "final_slip": m["slip"],
         "tread_heat_stored_j": stored,
         "convection_loss_j": h["convection_loss"],
+        "max_omega_ring_rad_s": m["max_omega_ring"],
+        "min_omega_ring_rad_s": m["min_omega_ring"],
+        "max_slip_ring": m["max_slip_ring"],
         "bounced": m["bounced"],
     }
     finite = jnp.isfinite(state.omega) & jnp.all(jnp.isfinite(state.temperature))
     finite &= jnp.isfinite(m["friction_energy"]) & jnp.isfinite(h["wear"])
-    status = jnp.where(finite, jnp.where(settled, OK, NOT_SETTLED), NAN)
+    # a rig holds its slip by design: "not settled" is a touchdown's failure only
+    status = jnp.where(finite, jnp.where(settled | rig, OK, NOT_SETTLED), NAN)
     out["status"] = status.astype(jnp.int32)
     return out
