@@ -3,6 +3,7 @@
 Public API (everything else may change):
 
 - :func:`simulate` / :func:`simulate_history`: run scenarios, get a DataFrame / time histories.
+- :func:`simulate_rig`: laboratory rig tests (constant load, sliding speed, held slip).
 - :func:`build_table`: the resolved, validated design table behind a call.
 - :func:`load_spec`, :func:`run_sweep`, :func:`read_dataset`, :func:`read_history`: sweeps from
   TOML definitions into parquet datasets, and reading them back.
@@ -16,6 +17,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from touchdown.batch import batched_kernel, params_batch, simulate, simulate_history
 from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_to_flat
+from touchdown.rig import simulate_rig
 from touchdown.scenarios import InputError, build_table, load_param_file, preset_names
 from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, simulate_scenario
 from touchdown.surfaces import SURFACES
@@ -48,5 +50,6 @@ __all__ = [
     "run_sweep",
     "simulate",
     "simulate_history",
+    "simulate_rig",
     "simulate_scenario",
 ]

@@ -204,8 +204,30 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"comma-separated metrics (default {','.join(DEFAULT_METRICS)})",
     )
     sens.add_argument("--format", choices=("table", "json", "csv"), default="table", dest="fmt")
+    rig = sub.add_parser(
+        "rig",
+        help="laboratory rig: a tyre sliding at constant load and speed (locked or held slip)",
+        description="Press the tyre on a surface moving at --speed with a constant --load, the "
+        "wheel locked (--slip 1) or held at a slip ratio, for --distance metres or --time "
+        "seconds (rounded up to whole thermal steps), and report the thermal and wear metrics. "
+        "List options are zipped like `run`.",
+    )
+    rig.add_argument("--load", metavar="LIST", help="vertical load [N] (default 1e5)")
+    rig.add_argument("--speed", metavar="LIST", help="sliding surface speed [m/s] (default 75.6)")
+    rig.add_argument("--slip", metavar="LIST", help="held slip ratio, 1 = locked (default 1)")
+    rig.add_argument("--mu", metavar="LIST", help="friction coefficient (default 0.65)")
+    length = rig.add_mutually_exclusive_group(required=True)
+    length.add_argument("--distance", type=float, metavar="M", help="sliding distance [m]")
+    length.add_argument("--time", type=float, metavar="S", help="test time [s]")
+    _add_common(rig)
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
-    params.add_argument("--format", choices=("table", "json"), default="table", dest="fmt")
+    params.add_argument(
+        "--format",
+        choices=("table", "json", "markdown"),
+        default="table",
+        dest="fmt",
+        help="markdown: the table of docs/model.md",
+    )
     return parser
 
 
@@ -310,6 +332,53 @@ def _case_ids(text: str | None) -> tuple[int, ...]:
     return tuple(int(i) for i in ids)
 
 
+#: columns shown by `rig --format table`
+RIG_COLUMNS = (
+    "rig.load",
+    "speed",
+    "rig.slip",
+    "rig_time_s",
+    "rig_distance_m",
+    "peak_temp_c",
+    "peak_surface_temp_c",
+    "friction_energy_j",
+    "tread_energy_j",
+    "wear_g",
+    "status",
+)
+
+
+def _rig(args) -> str:
+    from touchdown.rig import simulate_rig
+
+    columns: dict[str, list[Any]] = {}
+    for option, name in (("load", "rig.load"), ("speed", "speed"), ("slip", "rig.slip")):
+        text = getattr(args, option)
+        if text is not None:
+            columns[name] = _split(option, text)
+    if args.mu is not None:
+        columns["mu"] = _split("mu", args.mu)
+    columns.update(_settings(args.settings))
+    rows = zip_columns(columns) if columns else [{}]
+    for row in rows:  # show the rig's load and slip even when left at their defaults
+        row.setdefault("rig.load", REGISTRY["rig.load"][2].default)
+        row.setdefault("rig.slip", REGISTRY["rig.slip"][2].default)
+    if args.precision == "float64":
+        import jax
+
+        jax.config.update("jax_enable_x64", True)
+    frame = simulate_rig(
+        rows,
+        distance=args.distance,
+        time=args.time,
+        preset=args.preset,
+        params=args.params,
+        precision=args.precision,
+        devices=args.devices,
+    )
+    return emit(frame, args.fmt, RIG_COLUMNS)
+
+
 def _params(args) -> str:
     rows = []
     for name, (_, _, spec) in REGISTRY.items():
@@ -325,6 +394,19 @@ def _params(args) -> str:
         )
     if args.fmt == "json":
         return json.dumps(rows, indent=2)
+    if args.fmt == "markdown":
+        lines = [
+            "| dotted name | default | unit | allowed | static | meaning |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            unit = "" if r["unit"] in ("", "-") else r["unit"]
+            static = "yes" if r["static"] else ""
+            lines.append(
+                f"| `{r['name']}` | {r['default']} | {unit} | {r['allowed']} | {static} "
+                f"| {r['description']} |"
+            )
+        return "\n".join(lines)
     import pandas as pd
 
     return pd.DataFrame(rows).to_string(index=False)
@@ -336,7 +418,13 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if hasattr(args, "devices"):
             start_devices(args.devices)
-        commands = {"run": _run, "sweep": _sweep, "sensitivity": _sensitivity, "params": _params}
+        commands = {
+            "run": _run,
+            "sweep": _sweep,
+            "sensitivity": _sensitivity,
+            "rig": _rig,
+            "params": _params,
+        }
         text = commands[args.command](args)
     except InputError as err:
         print(f"touchdown: error: {err}", file=sys.stderr)
