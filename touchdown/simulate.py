@@ -366,7 +366,9 @@ def simulate_scenario(params: Params, config: Config, history_every: int | None 
     if history_every:
         first = _record(_initial_state(params, config, cells), params, config, cells)
         history = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, history)
-    return _metrics(state, params, config, cells), history
+    # a barrier keeps every metric live: XLA otherwise prunes the scan for a caller that reads
+    # one metric and the loop it is left with runs about 5x slower (benchmarks/README.md)
+    return lax.optimization_barrier(_metrics(state, params, config, cells)), history
 
 
 def _metrics(state: State, params: Params, config: Config, cells) -> dict:

@@ -1,0 +1,393 @@
+"""touchdown benchmarks: throughput, the NumPy reference, derivatives, the hardware limit, scaling.
+
+    python benchmarks/bench.py [--only NAME,...] [--sizes 1,64,512,4096] [--devices N]
+                               [--repeats 3] [--out FILE.json]
+
+Sections (``--only``): ``throughput`` (full simulations vs batch size, float32 and float64,
+compile apart from run, best of repeats, peak memory), ``reference`` (the independent NumPy
+implementation on the same rows at identical numerics), ``derivatives`` (forward-mode jvp in the
+pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal), ``limit`` (memory
+bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling`` (one vs all
+local devices), ``prespin`` (the minimum-pre-spin solver, once it exists). Every timing blocks on
+the result; compile time is measured by lowering and compiling ahead of time.
+
+Results are printed and written as JSON (default ``benchmarks/results/<date>-<platform>.json``);
+``benchmarks/README.md`` records what was measured, with the command and the machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import datetime as dt
+import json
+import os
+import platform
+import resource
+import sys
+import time
+from pathlib import Path
+
+import jax
+
+
+def _parse() -> argparse.Namespace:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--only", default="throughput,reference,derivatives,limit,scaling,prespin")
+    p.add_argument("--sizes", default="1,64,512,4096", help="batch sizes for throughput")
+    p.add_argument("--precisions", default="float32,float64")
+    p.add_argument(
+        "--devices", type=int, help="local devices (CPU: virtual devices, default cores)"
+    )
+    p.add_argument("--repeats", type=int, default=3, help="best of this many timed runs")
+    p.add_argument("--reference-rows", type=int, default=3, help="rows run by the NumPy reference")
+    p.add_argument("--out", help="JSON file for the results")
+    return p.parse_args()
+
+
+ARGS = _parse() if __name__ == "__main__" else None
+if ARGS is not None:
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    jax.config.update("jax_num_cpu_devices", ARGS.devices or cores)
+    jax.config.update("jax_enable_x64", True)  # float64 rows need it; float32 rows stay float32
+
+import numpy as np  # noqa: E402
+
+import touchdown as td  # noqa: E402
+from touchdown.batch import _row_sharding, batched_kernel, local_devices, params_batch  # noqa: E402
+from touchdown.params import STATIC_NAMES, config_from_flat  # noqa: E402
+
+
+def envelope(n: int, seed: int = 0) -> list[dict]:
+    """n landings spread over the default envelope (sink rate, speed, pre-spin)."""
+    rng = np.random.default_rng(seed)
+    return [
+        {"sink_rate": float(s), "speed": float(v), "prespin": float(p)}
+        for s, v, p in zip(
+            rng.uniform(0.5, 5.0, n),
+            rng.uniform(55.0, 95.0, n),
+            rng.uniform(0.0, 1.0, n),
+            strict=True,
+        )
+    ]
+
+
+def _config(table):
+    return config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
+
+
+def _best(fn, repeats: int) -> float:
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        jax.block_until_ready(fn())
+        best = min(best, time.perf_counter() - start)
+    return best
+
+
+def _memory(compiled) -> dict:
+    try:
+        m = compiled.memory_analysis()
+        return {
+            "argument_mb": m.argument_size_in_bytes / 1e6,
+            "output_mb": m.output_size_in_bytes / 1e6,
+            "temp_mb": m.temp_size_in_bytes / 1e6,
+        }
+    except Exception:  # not every backend reports it
+        return {}
+
+
+def _rss_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
+
+
+def _prepared(n: int, precision: str, devices=None):
+    """(compiled callable, its argument, compile seconds, config) for n envelope rows."""
+    used = local_devices(devices)
+    size = -(-n // len(used)) * len(used)  # whole shares per device
+    table = td.build_table(envelope(size))
+    config = _config(table)
+    params = jax.device_put(params_batch(table, jnp_dtype(precision)), _row_sharding(used))
+    kernel = batched_kernel(config, devices=devices)
+    start = time.perf_counter()
+    compiled = jax.jit(kernel).lower(params).compile()
+    return compiled, params, time.perf_counter() - start, config
+
+
+def jnp_dtype(precision: str):
+    return jax.numpy.dtype(precision)
+
+
+def cells_per_row(config) -> int:
+    return config.n_thermal * config.n_theta * config.n_z
+
+
+def throughput(args) -> list[dict]:
+    rows = []
+    for precision in args.precisions.split(","):
+        for n in (int(s) for s in args.sizes.split(",")):
+            compiled, params, compile_s, config = _prepared(n, precision, args.devices)
+            padded = jax.tree.leaves(params)[0].shape[0]  # n rounded up to whole device shares
+            repeats = args.repeats if n <= 512 else max(1, args.repeats - 1)
+            jax.block_until_ready(compiled(params))  # warm
+            run_s = _best(lambda c=compiled, p=params: c(p), repeats)
+            rows.append(
+                {
+                    "precision": precision,
+                    "batch": n,
+                    "devices": len(local_devices(args.devices)),
+                    "compile_s": round(compile_s, 2),
+                    "run_s": round(run_s, 4),
+                    "rows_run": padded,
+                    "scenarios_per_s": round(n / run_s, 1),
+                    "cell_updates_per_s": float(f"{padded * cells_per_row(config) / run_s:.3g}"),
+                    **{k: round(v, 1) for k, v in _memory(compiled).items()},
+                    "max_rss_mb": round(_rss_mb(), 0),
+                }
+            )
+            print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
+def reference(args) -> dict:
+    sys.path.insert(0, str(Path(__file__).parent))
+    from numpy_reference import simulate as numpy_simulate
+
+    n = args.reference_rows
+    table = td.build_table(envelope(n, seed=1))
+    start = time.perf_counter()
+    results = [numpy_simulate(table.iloc[i].to_dict()) for i in range(n)]
+    numpy_s = time.perf_counter() - start
+    jax_rows = td.simulate(envelope(n, seed=1), precision="float64")
+    worst = 0.0
+    for i, r in enumerate(results):
+        for m in td.METRICS:
+            a, b = jax_rows[m][i], r[m]
+            if np.isfinite(b):
+                worst = max(worst, abs(a - b) / max(abs(b), 1e-12))
+    # JAX at the same precision (float64) in a large batch, as a user would run it
+    compiled, params, _, _ = _prepared(4096, "float64", args.devices)
+    jax.block_until_ready(compiled(params))
+    jax_s = _best(lambda: compiled(params), 1)
+    out = {
+        "numpy_rows": n,
+        "numpy_rows_per_s": round(n / numpy_s, 3),
+        "jax_float64_rows_per_s_4096": round(4096 / jax_s, 1),
+        "speed_ratio_float64": round((4096 / jax_s) / (n / numpy_s), 1),
+        "worst_relative_metric_difference": float(f"{worst:.2g}"),
+    }
+    print(json.dumps(out), flush=True)
+    return out
+
+
+def _derivative(precision: str, n: int, mode: str) -> dict:
+    table = td.build_table(envelope(n, seed=2))
+    kernel = batched_kernel(_config(table))
+    params = jax.device_put(
+        params_batch(table, jnp_dtype(precision)), _row_sharding(local_devices())
+    )
+
+    def peak(p):
+        return kernel(p)[0]["peak_temp_c"]
+
+    def peak_of_prespin(p, prespin):
+        # only the pre-spin carries a tangent: the other inputs are constants of the jvp (dense
+        # zero tangents for them would cost as much as real ones)
+        return peak(dataclasses.replace(p, landing=dataclasses.replace(p.landing, prespin=prespin)))
+
+    if mode == "jvp":
+        derived = jax.jit(
+            lambda p: jax.jvp(
+                lambda s: peak_of_prespin(p, s),
+                (p.landing.prespin,),
+                (jax.numpy.ones_like(p.landing.prespin),),
+            )
+        )
+    else:
+        derived = jax.jit(jax.grad(lambda p: jax.numpy.sum(peak(p))))
+    primal = jax.jit(peak).lower(params).compile()
+    derived = derived.lower(params).compile()
+    jax.block_until_ready(primal(params))
+    jax.block_until_ready(derived(params))
+    t_primal = _best(lambda: primal(params), 2)
+    t_derived = _best(lambda: derived(params), 2)
+    return {
+        "precision": precision,
+        "batch": n,
+        "wrt": "prespin (one tangent)" if mode == "jvp" else "every traced parameter",
+        "primal_s": round(t_primal, 3),
+        "derivative_s": round(t_derived, 3),
+        "ratio": round(t_derived / t_primal, 2),
+        "primal_temp_mb": _memory(primal).get("temp_mb"),
+        "derivative_temp_mb": _memory(derived).get("temp_mb"),
+    }
+
+
+def derivatives(args) -> dict:
+    """Forward-mode jvp of the peak temperature in the pre-spin (float32, 512 rows) and the
+    reverse-mode gradient of the summed peak temperature in every traced parameter (float64,
+    64 rows, checkpointed scan), each as a time ratio to the primal of the same batch."""
+    out = {}
+    for precision, n, mode in (("float32", 512, "jvp"), ("float64", 64, "grad")):
+        out[mode] = _derivative(precision, n, mode)
+        print(json.dumps({mode: out[mode]}), flush=True)
+    return out
+
+
+def _bandwidth(devices, megabytes: float = 512, repeats: int = 1) -> float:
+    """Bytes/s of a float32 scale (read + write) of ``megabytes`` split over the devices, best of
+    3: 512 MB measures main memory, 0.5 MB per device the L2 cache (then repeated in a loop)."""
+    n = int(megabytes * 2**20 / 4) // len(devices) * len(devices)
+    x = jax.device_put(jax.numpy.ones(n, jax.numpy.float32), _row_sharding(devices))
+    scale = jax.jit(lambda a: jax.lax.fori_loop(0, repeats, lambda _, b: b * 1.0000001, a))
+    jax.block_until_ready(scale(x))
+    return 2 * x.nbytes * repeats / _best(lambda: scale(x), 3)
+
+
+def limit(args) -> dict:
+    """Machine bandwidth (a 512 MB float32 scale; a 0.5 MB one per device for L2) and FMA rate
+    (an unrolled, cache-resident fused multiply-add chain), then the stencil as shares of them."""
+    from touchdown import thermal
+
+    used = local_devices(args.devices)
+    bandwidth = _bandwidth(used)
+    cache_bandwidth = _bandwidth(used, megabytes=0.5 * len(used), repeats=2000)
+
+    # 256 dependent FMAs per element unrolled into one elementwise kernel (8 chains so latency
+    # does not bind), on 64 K float32 per device (256 KB, in L2), repeated 20 times
+    chains, depth, repeats, width = 8, 32, 20, 64 * 1024
+    y = jax.device_put(jax.numpy.ones((len(used) * width,), jax.numpy.float32), _row_sharding(used))
+
+    @jax.jit
+    def fma(a):
+        def body(_, x):
+            parts = [x + 1e-3 * i for i in range(chains)]
+            for _ in range(depth):
+                parts = [p * 0.999999 + 1e-7 for p in parts]
+            return sum(parts) * (1.0 / chains)
+
+        return jax.lax.fori_loop(0, repeats, body, a)
+
+    jax.block_until_ready(fma(y))
+    fma_s = _best(lambda: fma(y), 3)
+    flops = 2 * chains * depth * repeats * y.size / fma_s
+
+    # the stencil alone (update + reported temperature), 64 rows per device as in the model's
+    # sub-batches, 1000 steps
+    n_rows = 64 * len(used)
+    table = td.build_table(envelope(n_rows))
+    config = _config(table)
+    params = params_batch(table, jax.numpy.float32)
+    cells = jax.numpy.asarray(
+        thermal.depth_cells(config.n_z, config.depth, config.dz0), jax.numpy.float32
+    )
+    field = jax.numpy.full((n_rows, config.n_z, config.n_theta), 22.0, jax.numpy.float32)
+    source = jax.numpy.full((n_rows, config.n_theta), 1e5, jax.numpy.float32)
+    steps = 1000
+
+    def one(t, p, s):
+        new, heat, _ = thermal.stencil_step(t, s, 0 * s, 1 + 0 * s, cells, p, config.dt_thermal)
+        reported = thermal.reported_temperature(new, cells, p, 2 * np.pi * 0.6223 / config.n_theta)
+        return new.at[0, 0].add(1e-9 * reported[0])
+
+    field, params, source = (
+        jax.device_put(a, _row_sharding(used)) for a in (field, params, source)
+    )
+    loop = jax.jit(
+        lambda t, p, s: jax.lax.fori_loop(0, steps, lambda _, x: jax.vmap(one)(x, p, s), t)
+    )
+    jax.block_until_ready(loop(field, params, source))
+    stencil_s = _best(lambda: loop(field, params, source), 3)
+    stencil_rate = steps * field.size / stencil_s
+    itemsize = 4
+    # per cell and step, as implemented: 2 (face flux) + 1 (net) + 3 (scale, add) flops for the
+    # update and 2 for the reported depth mean; bytes: the field read and written once by the fused
+    # update and read once more by the depth mean
+    flops_per_cell, bytes_per_cell = 8, 3 * itemsize
+    out = {
+        "bandwidth_gb_s": round(bandwidth / 1e9, 1),
+        "l2_bandwidth_gb_s": round(cache_bandwidth / 1e9, 1),
+        "fma_gflop_s": round(flops / 1e9, 1),
+        "stencil_cell_updates_per_s": float(f"{stencil_rate:.3g}"),
+        "stencil_flops_per_cell": flops_per_cell,
+        "stencil_bytes_per_cell": bytes_per_cell,
+        "arithmetic_intensity_flop_per_byte": round(flops_per_cell / bytes_per_cell, 2),
+        "machine_balance_flop_per_byte": round(flops / bandwidth, 1),
+        "stencil_share_of_bandwidth": round(stencil_rate * bytes_per_cell / bandwidth, 3),
+        "stencil_share_of_l2_bandwidth": round(stencil_rate * bytes_per_cell / cache_bandwidth, 3),
+        "stencil_share_of_fma": round(stencil_rate * flops_per_cell / flops, 4),
+    }
+    print(json.dumps(out), flush=True)
+    return out
+
+
+def scaling(args) -> list[dict]:
+    rows = []
+    for devices in sorted({1, len(jax.local_devices())}):
+        compiled, params, compile_s, _ = _prepared(4096, "float32", devices)
+        jax.block_until_ready(compiled(params))
+        run_s = _best(lambda c=compiled, p=params: c(p), 1)
+        rows.append({"devices": devices, "batch": 4096, "scenarios_per_s": round(4096 / run_s, 1)})
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
+def prespin(args) -> dict:
+    if not hasattr(td, "min_prespin"):
+        out = {"skipped": "touchdown.min_prespin does not exist yet (issue 7)"}
+    else:
+        rows = envelope(1024, seed=3)
+        td.min_prespin(rows[:8])  # compile
+        start = time.perf_counter()
+        solved = td.min_prespin(rows, tolerance=1e-3)
+        elapsed = time.perf_counter() - start
+        out = {
+            "rows": len(rows),
+            "rows_per_s": round(len(rows) / elapsed, 1),
+            "converged": int(solved["converged"].sum()),
+        }
+    print(json.dumps({"prespin": out}), flush=True)
+    return out
+
+
+def main() -> None:
+    args = ARGS
+    sections = {
+        "throughput": throughput,
+        "reference": reference,
+        "derivatives": derivatives,
+        "limit": limit,
+        "scaling": scaling,
+        "prespin": prespin,
+    }
+    devices = jax.local_devices()
+    results = {
+        "date": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
+        "machine": {
+            "platform": devices[0].platform,
+            "device_kind": devices[0].device_kind,
+            "local_devices": len(devices),
+            "cpu": platform.processor() or platform.machine(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+            "jax": jax.__version__,
+            "touchdown": td.__version__,
+        },
+        "command": " ".join(sys.argv),
+    }
+    print(json.dumps(results["machine"]), flush=True)
+    for name in args.only.split(","):
+        results[name] = sections[name](args)
+    path = Path(
+        args.out
+        or Path(__file__).parent
+        / "results"
+        / f"{dt.date.today().isoformat()}-{devices[0].platform}.json"
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(results, indent=2) + "\n")
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
