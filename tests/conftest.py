@@ -18,3 +18,13 @@ def small():
         "numerics.n_z": 12,
         "numerics.t_end": 0.12,
     }
+
+
+@pytest.fixture(autouse=True)
+def physical_preset(monkeypatch, request):
+    """Tests run on the physical-estimate preset whose numbers they quote (inertia 31.4 kg m^2,
+    rigid wheel); tests of the calibrated preset ask for it by name or mark `calibrated`."""
+    if request.node.get_closest_marker("calibrated") is None:
+        from touchdown import scenarios
+
+        monkeypatch.setitem(scenarios.PRESET_ALIASES, "default", "b747-400")

@@ -4,6 +4,9 @@ Public API (everything else may change):
 
 - :func:`simulate` / :func:`simulate_history`: run scenarios, get a DataFrame / time histories.
 - :func:`simulate_rig`: laboratory rig tests (constant load, sliding speed, held slip).
+- :func:`min_prespin`: the smallest pre-spin keeping the peak tread temperature below t_crit.
+- :func:`calibrate`, :func:`validate`, :func:`read_reference`: fit parameters to reference
+  results and compare with them.
 - :func:`build_table`: the resolved, validated design table behind a call.
 - :func:`load_spec`, :func:`run_sweep`, :func:`read_dataset`, :func:`read_history`: sweeps from
   TOML definitions into parquet datasets, and reading them back.
@@ -16,7 +19,9 @@ Public API (everything else may change):
 from importlib.metadata import PackageNotFoundError, version
 
 from touchdown.batch import batched_kernel, params_batch, simulate, simulate_history
+from touchdown.calibrate import calibrate, read_reference, validate
 from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_to_flat
+from touchdown.prespin import min_prespin
 from touchdown.rig import simulate_rig
 from touchdown.scenarios import InputError, build_table, load_param_file, preset_names
 from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, simulate_scenario
@@ -39,17 +44,21 @@ __all__ = [
     "Params",
     "batched_kernel",
     "build_table",
+    "calibrate",
     "load_param_file",
     "load_spec",
+    "min_prespin",
     "params_batch",
     "params_from_flat",
     "params_to_flat",
     "preset_names",
     "read_dataset",
     "read_history",
+    "read_reference",
     "run_sweep",
     "simulate",
     "simulate_history",
     "simulate_rig",
     "simulate_scenario",
+    "validate",
 ]

@@ -115,8 +115,14 @@ def batched_kernel(
         return jax.lax.map(one, params, batch_size=sub_batch)
 
     # initial values that do not depend on the inputs are not marked as varying over devices;
-    # rows are independent, so the check has nothing to protect here
-    sharded = jax.shard_map(per_device, mesh=mesh, in_specs=rows, out_specs=rows, check_vma=False)
+    # rows are independent, so the check has nothing to protect here. One device needs no
+    # shard_map (and then composes with vmap, e.g. jax.jacfwd over a batch).
+    if len(used) == 1:
+        sharded = per_device
+    else:
+        sharded = jax.shard_map(
+            per_device, mesh=mesh, in_specs=rows, out_specs=rows, check_vma=False
+        )
 
     def batch(params: Params):
         TRACE_COUNT["n"] += 1

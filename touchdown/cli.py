@@ -220,6 +220,78 @@ def build_parser() -> argparse.ArgumentParser:
     length.add_argument("--distance", type=float, metavar="M", help="sliding distance [m]")
     length.add_argument("--time", type=float, metavar="S", help="test time [s]")
     _add_common(rig)
+    pre = sub.add_parser(
+        "prespin",
+        help="minimum pre-spin that keeps the peak tread temperature <= --t-crit",
+        description="For every landing, the smallest pre-spin fraction in [0, --p-max] whose peak "
+        "reported tread temperature stays at or below --t-crit (coarse scan, then safeguarded "
+        "Newton with forward-mode derivatives). With --out: every row of SPEC (default: the "
+        "embedded prespin_map.toml) into a parquet dataset like `sweep`; else the rows given by "
+        "the list options, printed.",
+    )
+    pre.add_argument("spec", nargs="?", help="sweep TOML file (with --out)")
+    pre.add_argument("--out", metavar="DIR", help="write a parquet dataset (sweep mode)")
+    pre.add_argument("--resume", action="store_true", help="rerun only missing chunks")
+    pre.add_argument("--shard", metavar="I/N", help="run chunks k with k %% N == I only")
+    pre.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
+    pre.add_argument("--quiet", action="store_true", help="no progress bar")
+    for option in ("speed", "sink_rate", "mu", "surface", "friction"):
+        pre.add_argument(
+            f"--{option.replace('_', '-')}", dest=option, metavar="LIST", help=RUN_LISTS[option][1]
+        )
+    pre.add_argument("--t-crit", type=float, default=200.0, help="critical temperature [degC]")
+    pre.add_argument("--p-max", type=float, default=1.0, help="largest pre-spin (default 1)")
+    pre.add_argument("--tolerance", type=float, default=1e-3, help="on the pre-spin (1e-3)")
+    pre.add_argument(
+        "--modes",
+        metavar="LIST",
+        help="tyre.prespin_mode values side by side, e.g. whole,rim_only (default: the preset's)",
+    )
+    _add_common(pre)
+    cal = sub.add_parser(
+        "calibrate",
+        help="fit parameters to reference results (optax L-BFGS through the simulator)",
+        description="Fit --fit parameters, each in its physical range, so that the model matches "
+        "the metric columns of REFERENCE.csv; residuals are scaled by each metric's target band. "
+        "Prints one line per iteration and the side-by-side table; writes the fitted values and "
+        "a [meta] record of the fit to --out.",
+    )
+    cal.add_argument("reference", help="reference CSV (columns: inputs, parameters, metrics)")
+    cal.add_argument("--fit", required=True, metavar="LIST", help="dotted names to fit")
+    cal.add_argument("--out", required=True, metavar="PARAMS.toml", help="parameter file to write")
+    cal.add_argument("--metrics", metavar="LIST", help="metrics to match (default: the targets)")
+    cal.add_argument("--weights", metavar="NAME=W,...", help="metric weights (default 1)")
+    cal.add_argument("--bounds", metavar="NAME=LO:HI,...", help="ranges for the fitted names")
+    cal.add_argument("--start", metavar="NAME=VALUE,...", help="initial values")
+    cal.add_argument("--max-iter", type=int, default=60, help="L-BFGS iterations (default 60)")
+    cal.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        dest="settings",
+        help="fixed setting for every row (e.g. tyre.wheel_model=ring); repeatable",
+    )
+    cal.add_argument("--preset", default="default", help="parameter preset to start from")
+    cal.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    cal.add_argument("--format", choices=("table", "json", "csv"), default="table", dest="fmt")
+    val = sub.add_parser(
+        "validate",
+        help="model against reference results, side by side",
+        description="Simulate the rows of REFERENCE.csv (default: the thesis reference cases "
+        "shipped with the package) and print, for every metric column, the reference, the model, "
+        "the error and the relative error.",
+    )
+    val.add_argument("reference", nargs="?", help="reference CSV (default: the thesis rows)")
+    val.add_argument(
+        "--set",
+        action="append",
+        metavar="NAME=VALUE",
+        dest="settings",
+        help="setting for every row; repeatable",
+    )
+    val.add_argument("--preset", default="default", help="parameter preset")
+    val.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    val.add_argument("--format", choices=("table", "json", "csv"), default="table", dest="fmt")
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument(
         "--format",
@@ -379,6 +451,181 @@ def _rig(args) -> str:
     return emit(frame, args.fmt, RIG_COLUMNS)
 
 
+def _pairs(option: str, text: str | None) -> dict[str, str]:
+    out = {}
+    for item in [] if text is None else text.split(","):
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip() or not value.strip():
+            raise InputError(f"--{option} item {item!r} is not NAME=VALUE")
+        out[name.strip()] = value.strip()
+    return out
+
+
+def _number(option: str, name: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise InputError(f"--{option} {name}={text!r} is not a number") from None
+
+
+def _fixed(settings) -> dict[str, Any]:
+    values = _settings(settings)
+    for name, items in values.items():
+        if len(items) != 1:
+            raise InputError(f"--set {name}: one value for every row here, not a list")
+    return {name: items[0] for name, items in values.items()}
+
+
+def _validate(args) -> str:
+    from touchdown.calibrate import validate
+
+    table = validate(
+        args.reference,
+        preset=args.preset,
+        params=args.params,
+        overrides=_fixed(args.settings),
+        precision=None,
+    )
+    return _side_by_side(table, args.fmt)
+
+
+def _side_by_side(table, fmt: str) -> str:
+    if fmt != "table":
+        return emit(table, fmt)
+    metrics = [c[: -len("_ref")] for c in table.columns if c.endswith("_ref")]
+    rows = []
+    for _, row in table.iterrows():
+        for m in metrics:
+            rows.append(
+                {
+                    "case": row["case"],
+                    "metric": m,
+                    "reference": row[f"{m}_ref"],
+                    "model": row[f"{m}_model"],
+                    "error": row[f"{m}_error"],
+                    "rel_error": row[f"{m}_rel_error"],
+                }
+            )
+    import pandas as pd
+
+    return emit(pd.DataFrame(rows), "table")
+
+
+def _calibrate(args) -> str:
+    from touchdown.calibrate import calibrate
+
+    weights = {k: _number("weights", k, v) for k, v in _pairs("weights", args.weights).items()}
+    start = {k: _number("start", k, v) for k, v in _pairs("start", args.start).items()}
+    bounds = {}
+    for name, text in _pairs("bounds", args.bounds).items():
+        lo, sep, hi = text.partition(":")
+        if not sep:
+            raise InputError(f"--bounds {name}={text!r} is not LO:HI")
+        bounds[name] = (_number("bounds", name, lo), _number("bounds", name, hi))
+    if args.max_iter < 1:
+        raise InputError(f"--max-iter = {args.max_iter}: must be >= 1")
+    result = calibrate(
+        args.reference,
+        [n.strip() for n in args.fit.split(",")],
+        metrics=None if args.metrics is None else [m.strip() for m in args.metrics.split(",")],
+        weights=weights,
+        bounds=bounds,
+        start=start,
+        preset=args.preset,
+        params=args.params,
+        overrides=_fixed(args.settings),
+        max_iter=args.max_iter,
+        progress=lambda line: print(line, file=sys.stderr, flush=True),
+    )
+    from pathlib import Path
+
+    Path(args.out).write_text(result.parameter_file(args.preset))
+    print(
+        f"wrote {args.out}: loss {result.loss:.4g} after {result.iterations} iterations"
+        + ("" if result.converged else " (not converged)"),
+        file=sys.stderr,
+    )
+    return _side_by_side(result.table, args.fmt)
+
+
+PRESPIN_COLUMNS = (
+    "tyre.prespin_mode",
+    "speed",
+    "sink_rate",
+    "t_crit_c",
+    "min_prespin",
+    "omega0_at_min_rad_s",
+    "peak_temp_at_min_c",
+    "iterations",
+    "status",
+)
+
+
+def _prespin(args) -> str:
+    from touchdown.prespin import min_prespin, solve_modes
+
+    modes = None if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
+    options = {"t_crit": args.t_crit, "p_max": args.p_max, "tolerance": args.tolerance}
+    if args.precision == "float64":
+        import jax
+
+        jax.config.update("jax_enable_x64", True)
+    if args.out is None:
+        if args.spec is not None:
+            raise InputError("a SPEC file needs --out DIR (the dataset to write)")
+        columns: dict[str, list[Any]] = {}
+        for option in ("speed", "sink_rate", "mu", "surface", "friction"):
+            text = getattr(args, option)
+            if text is not None:
+                columns[RUN_LISTS[option][0]] = _split(option.replace("_", "-"), text)
+        columns.update(_settings(args.settings))
+        rows = zip_columns(columns) if columns else [{}]
+        frame = min_prespin(
+            rows, prespin_modes=modes, preset=args.preset, params=args.params,
+            precision=args.precision, devices=args.devices, **options,
+        )  # fmt: skip
+        return emit(frame, args.fmt, PRESPIN_COLUMNS)
+    from importlib import resources
+    from pathlib import Path
+
+    from touchdown.sweep import load_spec, parse_shard, run_sweep
+
+    if args.settings:
+        raise InputError("--set applies to command-line rows; in sweep mode put it in [fixed]")
+    default = resources.files("touchdown") / "sweeps" / "prespin_map.toml"
+    if not default.is_file():  # running from a source tree
+        default = Path(__file__).resolve().parents[1] / "sweeps" / "prespin_map.toml"
+    spec = load_spec(args.spec or str(default))
+    if "prespin" in spec.design().columns:
+        raise InputError(f"{spec.source}: remove the prespin axis: it is what the solver finds")
+    from touchdown.prespin import check_options
+
+    check_options(**options)  # before any work
+
+    def evaluate(chunk, skip, dtype):
+        del skip  # the solver marks thermally unstable rows itself
+        return solve_modes(
+            chunk, modes, n_scan=6, max_iter=30, dtype=dtype, chunk_size=len(chunk),
+            devices=args.devices, **options,
+        )  # fmt: skip
+
+    manifest = run_sweep(
+        spec,
+        args.out,
+        resume=args.resume,
+        shard=parse_shard(args.shard),
+        chunk_size=args.chunk_size,
+        precision=args.precision,
+        preset=args.preset,
+        params=args.params,
+        quiet=args.quiet,
+        devices=args.devices,
+        evaluate=evaluate,
+        kind=f"min_prespin {json.dumps({**options, 'modes': modes})}",
+    )
+    return json.dumps(manifest, indent=2)
+
+
 def _params(args) -> str:
     rows = []
     for name, (_, _, spec) in REGISTRY.items():
@@ -423,6 +670,9 @@ def main(argv: list[str] | None = None) -> int:
             "sweep": _sweep,
             "sensitivity": _sensitivity,
             "rig": _rig,
+            "prespin": _prespin,
+            "calibrate": _calibrate,
+            "validate": _validate,
             "params": _params,
         }
         text = commands[args.command](args)

@@ -67,7 +67,8 @@ def check_value(name: str, value: Any, where: str = "") -> None:
 
 # --- presets and parameter files ---------------------------------------------------------------
 
-PRESET_ALIASES = {"default": "b747-400"}
+#: `default` is what users get: the preset fitted to the thesis reference rows (docs/validation.md)
+PRESET_ALIASES = {"default": "b747-400-calibrated"}
 
 
 def preset_names() -> tuple[str, ...]:

@@ -360,6 +360,8 @@ def run_sweep(
     quiet: bool = False,
     devices: int | None = None,
     history: tuple[int, ...] = (),
+    evaluate=None,
+    kind: str = "simulate",
 ) -> dict[str, Any]:
     """Run a sweep into ``out``; returns the manifest (also written as ``_manifest.json``).
 
@@ -368,6 +370,9 @@ def run_sweep(
     step is unstable are written with status ``unstable`` without running; rows that fail (NaN)
     carry status ``nan``; the sweep always continues. ``history`` case ids also get their time
     histories in ``out/_history/case-NNNNNN.parquet`` (see :func:`read_history`).
+
+    ``evaluate(chunk, skip, dtype)`` -> DataFrame replaces the simulation of a chunk (e.g. the
+    minimum pre-spin solver); ``kind`` names it in the run hash and the metadata.
     """
     import jax
     import pyarrow as pa
@@ -391,7 +396,8 @@ def run_sweep(
             )
     run_hash = hashlib.sha256(
         json.dumps(
-            [spec.hash, precision, chunk_size, preset, _params_text(params)], sort_keys=True
+            [spec.hash, precision, chunk_size, preset, _params_text(params), kind],
+            sort_keys=True,
         ).encode()
     ).hexdigest()
     out = Path(out)
@@ -424,14 +430,20 @@ def run_sweep(
         rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
         chunk = table.iloc[rows].reset_index(drop=True)
         chunk.attrs = table.attrs
-        results = run_table(
-            chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows], devices=devices
-        )
-        frame = results_frame(chunk, results)
-        frame.insert(0, "case_id", np.arange(rows.start, rows.stop, dtype=np.int64))
+        if evaluate is None:
+            results = run_table(
+                chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows], devices=devices
+            )
+            frame = results_frame(chunk, results)
+        else:
+            frame = evaluate(chunk, unstable[rows], dtype)
+        # an evaluator may return several rows per case (e.g. one per pre-spin mode), in blocks
+        repeat = len(frame) // (rows.stop - rows.start)
+        ids = np.arange(rows.start, rows.stop, dtype=np.int64)
+        frame.insert(0, "case_id", np.tile(ids, repeat))
         for label in LABELS:
             if label in design.columns:
-                frame.insert(1, label, design[label].iloc[rows].to_numpy())
+                frame.insert(1, label, np.tile(design[label].iloc[rows].to_numpy(), repeat))
         arrow = pa.Table.from_pandas(frame, preserve_index=False)
         meta = {
             "touchdown.version": __version__,
@@ -440,6 +452,7 @@ def run_sweep(
             "touchdown.spec_text": spec.text,
             "touchdown.spec_hash": spec.hash,
             "touchdown.run_hash": run_hash,
+            "touchdown.kind": kind,
             "touchdown.params": json.dumps(base),
             "touchdown.preset": preset,
             "touchdown.precision": precision,

@@ -1,0 +1,293 @@
+"""Minimum pre-spin (MODEL.md section 12): the smallest pre-spin fraction p in [0, p_max] whose
+peak reported tread temperature stays at or below ``t_crit``, for every row of a batch.
+
+One jitted function per chunk: a coarse scan of p finds the first crossing (so a curve that is not
+monotone still gives the *smallest* safe p), then a safeguarded Newton iteration inside the
+bracket [a, b] (peak(a) > t_crit >= peak(b)) uses d peak / d p from forward mode (one ``jvp`` in
+the pre-spin only). A Newton step that leaves the bracket, or a slope that is not negative, falls
+back to bisection; a step landing within tol/2 of an end probes tol/2 inside it, so the bracket
+closes from both sides. The answer is the safe end b once b - a <= tolerance: its peak is
+<= t_crit and the true threshold lies within the tolerance below it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+from pathlib import Path
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pandas as pd
+
+from touchdown.batch import (
+    _bucket,
+    _row_sharding,
+    batched_kernel,
+    local_devices,
+    params_batch,
+    resolve_dtype,
+)
+from touchdown.params import INPUT_NAMES, STATIC_NAMES, Config, config_from_flat
+from touchdown.scenarios import InputError, build_table, unstable_rows
+
+#: statuses of a row
+PRESPIN_STATUS = ("solved", "safe_at_zero", "unreachable", "not_converged", "unstable")
+SOLVED, SAFE_AT_ZERO, UNREACHABLE, NOT_CONVERGED, UNSTABLE = range(5)
+RESULT_COLUMNS = ("min_prespin", "peak_temp_at_min_c", "iterations", "converged", "status")
+
+
+@functools.lru_cache(maxsize=16)
+def solver_kernel(
+    config: Config,
+    n_scan: int,
+    max_iter: int,
+    devices: int | None = None,
+):
+    """The jitted solver for a batch: (Params (batch,), t_crit, p_max, tolerance) ->
+    (p, peak at p, iterations, converged, status), each (batch,)."""
+    kernel = batched_kernel(config, devices=devices)
+
+    def peak(params, prespin):
+        landing = dataclasses.replace(params.landing, prespin=prespin)
+        return kernel(dataclasses.replace(params, landing=landing))[0]["peak_temp_c"]
+
+    def peak_and_slope(params, prespin):
+        # only the pre-spin carries a tangent: every other input is a constant of the jvp
+        return jax.jvp(lambda p: peak(params, p), (prespin,), (jnp.ones_like(prespin),))
+
+    def solve(params, t_crit, p_max, tolerance):
+        n = params.landing.prespin.shape[0]
+        dtype = params.landing.prespin.dtype
+        grid = jnp.linspace(0.0, 1.0, n_scan, dtype=dtype) * p_max  # (n_scan,)
+        # the scan: every row at every grid point, one batch of n * n_scan landings
+        tiled = jax.tree.map(lambda x: jnp.repeat(x, n_scan), params)
+        scanned = peak(tiled, jnp.tile(grid, n)).reshape(n, n_scan)
+        safe = scanned <= t_crit
+        first = jnp.argmax(safe, axis=1)  # first safe grid point (0 if none is safe)
+        any_safe = jnp.any(safe, axis=1)
+        safe_at_zero = safe[:, 0]
+        lower = grid[jnp.maximum(first - 1, 0)]
+        upper = grid[first]
+        g_upper = scanned[jnp.arange(n), first] - t_crit
+        active = any_safe & ~safe_at_zero
+
+        def body(carry):
+            a, b, g_b, p, g, slope, it, done = carry
+            newton = p - g / slope
+            valid = jnp.isfinite(newton) & (slope < 0) & (newton > a) & (newton < b)
+            trial = jnp.where(valid, newton, 0.5 * (a + b))
+            half = 0.5 * tolerance
+            trial = jnp.where(trial > b - half, b - half, trial)
+            trial = jnp.where(trial < a + half, a + half, trial)
+            value, d_value = peak_and_slope(params, trial)
+            g_new = value - t_crit
+            move = ~done
+            unsafe = g_new > 0
+            a = jnp.where(move & unsafe, trial, a)
+            b_new = jnp.where(move & ~unsafe, trial, b)
+            g_b = jnp.where(move & ~unsafe, g_new, g_b)
+            p = jnp.where(move, trial, p)
+            g = jnp.where(move, g_new, g)
+            slope = jnp.where(move, d_value, slope)
+            it = it + move.astype(it.dtype)
+            done = done | (b_new - a <= tolerance)
+            return a, b_new, g_b, p, g, slope, it, done
+
+        def cond(carry):
+            *_, it, done = carry
+            return jnp.any(~done) & (jnp.max(it) < max_iter)
+
+        # start Newton from the safe end of the bracket with its slope
+        value_b, slope_b = peak_and_slope(params, upper)
+        done0 = ~active | (upper - lower <= tolerance)
+        init = (
+            lower,
+            upper,
+            g_upper,
+            upper,
+            value_b - t_crit,
+            slope_b,
+            jnp.zeros(n, jnp.int32),
+            done0,
+        )
+        a, b, g_b, _, _, _, iterations, done = jax.lax.while_loop(cond, body, init)
+        p = jnp.where(safe_at_zero, 0.0, jnp.where(any_safe, b, p_max))
+        peak_at = jnp.where(
+            safe_at_zero,
+            scanned[:, 0],
+            jnp.where(any_safe, g_b + t_crit, scanned[:, -1]),
+        )
+        status = jnp.where(
+            safe_at_zero,
+            SAFE_AT_ZERO,
+            jnp.where(any_safe, jnp.where(done, SOLVED, NOT_CONVERGED), UNREACHABLE),
+        )
+        converged = safe_at_zero | (any_safe & done)
+        return p, peak_at, iterations, converged, status.astype(jnp.int32)
+
+    return jax.jit(solve)
+
+
+def _check(name: str, value: float, low: float, high: float, *, open_low=False) -> float:
+    value = float(value)
+    below = value <= low if open_low else value < low
+    if not np.isfinite(value) or below or value > high:
+        left = "(" if open_low else "["
+        raise InputError(f"{name} = {value!r} is not allowed: must be in {left}{low:g}, {high:g}]")
+    return value
+
+
+def check_options(t_crit: float, p_max: float, tolerance: float) -> tuple[float, float, float]:
+    """The solver's scalar options, checked: t_crit in [-50, 1000] degC, p_max in (0, 2],
+    tolerance in (0, 0.1]."""
+    return (
+        _check("t_crit", t_crit, -50.0, 1000.0),
+        _check("p_max", p_max, 0.0, 2.0, open_low=True),
+        _check("tolerance", tolerance, 0.0, 0.1, open_low=True),
+    )
+
+
+def solve_table(
+    table: pd.DataFrame,
+    *,
+    t_crit: float,
+    p_max: float,
+    tolerance: float,
+    n_scan: int,
+    max_iter: int,
+    dtype,
+    chunk_size: int,
+    devices: int | None,
+) -> dict[str, np.ndarray]:
+    """Run the solver on every row of a resolved table (thermally unstable rows are marked)."""
+    n = len(table)
+    out = {
+        "min_prespin": np.full(n, np.nan),
+        "peak_temp_at_min_c": np.full(n, np.nan),
+        "iterations": np.zeros(n, np.int32),
+        "converged": np.zeros(n, bool),
+        "status": np.full(n, UNSTABLE, np.int32),
+    }
+    skip = unstable_rows(table)
+    used = local_devices(devices)
+    sharding = _row_sharding(used)
+    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
+    for _, index in table.groupby(static, sort=False).indices.items():
+        index = index[~skip[index]]
+        if index.size == 0:
+            continue
+        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
+        solver = solver_kernel(config, n_scan, max_iter, devices)
+        size = _bucket(index.size, chunk_size, len(used))
+        for start in range(0, index.size, size):
+            rows = index[start : start + size]
+            padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
+            params = jax.device_put(params_batch(table.iloc[padded], dtype), sharding)
+            result = jax.device_get(
+                solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
+            )
+            for name, values in zip(RESULT_COLUMNS, result, strict=True):
+                out[name][rows] = np.asarray(values)[: rows.size]
+    return out
+
+
+def min_prespin(
+    scenarios: Any = None,
+    *,
+    t_crit: float = 200.0,
+    p_max: float = 1.0,
+    tolerance: float = 1e-3,
+    n_scan: int = 6,
+    max_iter: int = 30,
+    prespin_modes: tuple[str, ...] | None = None,
+    preset: str = "default",
+    params: str | Path | dict | None = None,
+    overrides: dict | None = None,
+    precision: str | None = None,
+    chunk_size: int = 1024,
+    devices: int | None = None,
+) -> pd.DataFrame:
+    """The minimum pre-spin fraction per row (see the module docstring).
+
+    Args:
+        scenarios: rows as for :func:`touchdown.simulate` (their ``prespin`` is ignored).
+        t_crit: critical peak reported tread temperature [degC].
+        p_max: largest pre-spin considered [-] (1 = tread at ground speed).
+        tolerance: on p [-].
+        n_scan: points of the coarse scan over [0, p_max] (>= 2).
+        max_iter: Newton/bisection iterations after the scan.
+        prespin_modes: ``tyre.prespin_mode`` values to solve for, side by side (long format, a
+            ``tyre.prespin_mode`` column); None: the preset's. ``rim_only`` needs the ring wheel.
+
+    Returns:
+        DataFrame: the inputs, ``min_prespin``, ``peak_temp_at_min_c``, ``iterations``,
+        ``converged``, ``status`` (solved, safe_at_zero, unreachable, not_converged, unstable),
+        ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
+    """
+    t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
+    if isinstance(n_scan, bool) or not isinstance(n_scan, int) or not 2 <= n_scan <= 200:
+        raise InputError(f"n_scan = {n_scan!r} is not allowed: must be an integer in [2, 200]")
+    if isinstance(max_iter, bool) or not isinstance(max_iter, int) or not 1 <= max_iter <= 200:
+        raise InputError(f"max_iter = {max_iter!r} is not allowed: must be an integer in [1, 200]")
+    dtype = np.dtype(resolve_dtype(precision))
+    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
+    return solve_modes(
+        table, prespin_modes, t_crit=t_crit, p_max=p_max, tolerance=tolerance, n_scan=n_scan,
+        max_iter=max_iter, dtype=dtype, chunk_size=chunk_size, devices=devices,
+    )  # fmt: skip
+
+
+def solve_modes(table: pd.DataFrame, modes, **options) -> pd.DataFrame:
+    """:func:`solve_table` for each ``tyre.prespin_mode`` in ``modes`` (None: the table's), as
+    one long DataFrame with a ``tyre.prespin_mode`` column, blocks in the order of ``modes``."""
+    frames = []
+    for mode in modes or (None,):
+        solved_table = table
+        if mode is not None:
+            solved_table = table.copy()
+            solved_table["tyre.prespin_mode"] = mode
+            solved_table.attrs = table.attrs
+        if (solved_table["tyre.prespin_mode"] == "rim_only").any() and (
+            solved_table["tyre.wheel_model"] != "ring"
+        ).any():
+            raise InputError(
+                "tyre.prespin_mode = 'rim_only' needs tyre.wheel_model = 'ring' (a rigid wheel "
+                "has no rim apart from its tread)"
+            )
+        frame = prespin_frame(solved_table, solve_table(solved_table, **options), options["t_crit"])
+        if "tyre.prespin_mode" not in frame.columns:
+            frame.insert(0, "tyre.prespin_mode", solved_table["tyre.prespin_mode"].to_numpy())
+        frames.append(frame)
+    return pd.concat(frames, ignore_index=True)
+
+
+def prespin_frame(table: pd.DataFrame, solved: dict, t_crit: float) -> pd.DataFrame:
+    """Inputs (without the ignored ``prespin``) beside the solver's columns."""
+    chosen = [n for n in INPUT_NAMES if n != "prespin"] + [
+        n for n in table.attrs.get("set", []) if n not in INPUT_NAMES and n in table.columns
+    ]
+    frame = table[chosen].copy()
+    frame["t_crit_c"] = t_crit
+    frame["min_prespin"] = solved["min_prespin"]
+    frame["omega0_at_min_rad_s"] = (
+        solved["min_prespin"] * table["speed"].to_numpy() / table["tyre.radius"].to_numpy()
+    )
+    frame["peak_temp_at_min_c"] = solved["peak_temp_at_min_c"]
+    frame["iterations"] = solved["iterations"]
+    frame["converged"] = solved["converged"].astype(bool)
+    frame["status"] = np.asarray(PRESPIN_STATUS, dtype=object)[solved["status"]]
+    frame["ok"] = np.isin(frame["status"], ("solved", "safe_at_zero"))
+    return frame
+
+
+__all__ = [
+    "PRESPIN_STATUS",
+    "check_options",
+    "min_prespin",
+    "prespin_frame",
+    "solve_table",
+    "solver_kernel",
+]
