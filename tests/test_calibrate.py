@@ -27,7 +27,8 @@ METRICS = ["peak_temp_c", "wear_g", "skid_time_s", "max_omega_rad_s"]
 def synthetic(tmp_path_factory):
     """A reference file made by the model itself at known parameter values."""
     inputs = [{k: v for k, v in r.items() if k != "case"} for r in ROWS]
-    model = td.simulate(inputs, overrides={**SMALL, **TRUE}, precision="float64")
+    # module scope runs before the per-test preset fixture: name the preset
+    model = td.simulate(inputs, preset="b747-400", overrides={**SMALL, **TRUE}, precision="float64")
     frame = pd.DataFrame(ROWS)
     for metric in METRICS:
         frame[metric] = model[metric]
@@ -48,7 +49,13 @@ def synthetic(tmp_path_factory):
 )
 def test_fit_recovers_known_parameters_from_any_start(synthetic, start, tmp_path):
     result = calibrate(
-        synthetic, list(TRUE), start=start, overrides=SMALL, max_iter=40, progress=None
+        synthetic,
+        list(TRUE),
+        start=start,
+        preset="b747-400",
+        overrides=SMALL,
+        max_iter=40,
+        progress=None,
     )
     for name, value in TRUE.items():
         np.testing.assert_allclose(result.values[name], value, rtol=0.02, err_msg=name)
@@ -61,7 +68,7 @@ def test_fit_recovers_known_parameters_from_any_start(synthetic, start, tmp_path
 
 
 def test_fit_gradient_matches_finite_differences(synthetic):
-    obj = objective(synthetic, list(TRUE), overrides=SMALL)
+    obj = objective(synthetic, list(TRUE), preset="b747-400", overrides=SMALL)
     z = obj.z0 + jnp.asarray([0.3, -0.2, 0.1])
     grad = np.asarray(jax.grad(obj.loss)(z))  # J^T r with J from forward mode
     loss = jax.jit(obj.loss)
