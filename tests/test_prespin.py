@@ -56,3 +56,46 @@ def test_both_prespin_modes_side_by_side_and_bad_input():
         td.InputError, match=r"tolerance = 0.0 is not allowed: must be in \(0, 0.1\]"
     ):
         min_prespin(LANDINGS[:1], tolerance=0.0)
+
+
+def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):
+    from touchdown.cli import main
+    from touchdown.sweep import read_dataset
+
+    spec = tmp_path / "map.toml"
+    spec.write_text(
+        '[fixed]\n"numerics.n_theta" = 64\n"numerics.n_z" = 12\n"numerics.t_end" = 0.12\n'
+        '"tyre.wheel_model" = "ring"\n[axes.sink_rate]\nvalues = [1.5, 3.0]\n'
+    )
+    out = tmp_path / "out"
+    argv = ["prespin", str(spec), "--out", str(out), "--t-crit", "120", "--quiet"]
+    assert main([*argv, "--modes", "whole,rim_only"]) == 0
+    frame = read_dataset(out)
+    assert len(frame) == 4 and sorted(frame["case_id"]) == [0, 0, 1, 1]
+    assert set(frame["tyre.prespin_mode"]) == {"whole", "rim_only"}
+    assert frame["ok"].all()
+    bad = tmp_path / "with_prespin.toml"
+    bad.write_text("[axes.prespin]\nvalues = [0.0, 0.5]\n")
+    assert main(["prespin", str(bad), "--out", str(tmp_path / "bad")]) == 2
+
+
+def test_robust_design_matches_the_quantile_of_per_row_minima():
+    from touchdown.prespin import design_prespin
+
+    rng = np.random.default_rng(5)
+    draws = zip(rng.uniform(1, 4, 60), rng.uniform(60, 90, 60), strict=True)
+    landings = [{"sink_rate": float(s), "speed": float(v)} for s, v in draws]
+    population, fresh = landings[:40], landings[40:]
+    target, t_crit = 0.1, 120.0  # 10 %: a 1 % target needs a population of thousands
+    design = design_prespin(
+        population, t_crit=t_crit, target=target, sharpness=0.5, check=fresh, overrides=SMALL
+    )
+    minima = min_prespin(population, t_crit=t_crit, overrides=SMALL)["min_prespin"].to_numpy()
+    # where peak temperature falls monotonically with p, exceedance <= target at x means x is at
+    # least the (1 - target) quantile of the per-row minima
+    np.testing.assert_allclose(design["setting"], np.quantile(minima, 1 - target), atol=0.02)
+    np.testing.assert_allclose(design["smooth_exceedance"], target, rtol=1e-6)
+    assert abs(design["exceedance"] - target) <= 1 / 40 + 1e-12
+    assert design["check_rows"] == 20 and 0.0 <= design["check_exceedance"] <= 0.3
+    curve = design["curve"]["exceedance"].to_numpy()
+    assert curve[0] == 1.0 and curve[-1] == 0.0 and np.all(np.diff(curve) <= 0)

@@ -291,3 +291,151 @@ __all__ = [
     "solve_table",
     "solver_kernel",
 ]
+
+
+# --- robust design over a landing population ------------------------------------------------------
+
+
+def design_prespin(
+    population: Any,
+    *,
+    t_crit: float = 200.0,
+    target: float = 0.01,
+    sharpness: float = 2.0,
+    parametrisation: str = "fraction",
+    p_max: float = 1.0,
+    max_iter: int = 30,
+    check: Any = None,
+    curve_points: int = 11,
+    preset: str = "default",
+    params: str | Path | dict | None = None,
+    overrides: dict | None = None,
+    precision: str | None = None,
+    devices: int | None = None,
+) -> dict[str, Any]:
+    """One pre-spin setting for a whole landing population, chosen with optax (L-BFGS).
+
+    The smooth exceedance S(x) = mean_i sigmoid((peak_i(x) - t_crit) / sharpness) of the
+    population's peak temperatures falls with the setting x; the design is the x where
+    logit S(x) = logit(target), found by minimising (logit S - logit target)^2 over
+    z = logit(x / x_max). Working with log S and log(1 - S) (log-sum-exp of log-sigmoids) keeps
+    the gradient alive where S saturates near 0 or 1: far-off landings still pull, weighted by how
+    far they are. dS/dx is one forward-mode tangent (behind a custom VJP, as in calibrate).
+
+    ``parametrisation``: ``fraction`` (every landing pre-spun to x of its ground speed) or
+    ``omega`` (every wheel spun to x rad/s before touchdown: p_i = x R / v_i, at most ``p_max``).
+
+    Returns a dict: ``setting`` (x) and ``unit``, ``smooth_exceedance`` and ``exceedance`` (hard
+    indicator) on the population, ``check_exceedance`` on the fresh sample ``check`` (rows) if
+    given, ``trace`` (DataFrame: iteration, setting, loss) and ``curve`` (DataFrame: hard
+    exceedance on the population at ``curve_points`` settings over [0, x_max]).
+    """
+    import optax
+
+    t_crit, p_max, _ = check_options(t_crit, p_max, 1e-3)
+    if not 0 < target < 1:
+        raise InputError(f"target = {target!r} is not allowed: must be in (0, 1)")
+    if not sharpness > 0:
+        raise InputError(f"sharpness = {sharpness!r} is not allowed: must be > 0 K")
+    if parametrisation not in ("fraction", "omega"):
+        raise InputError(
+            f"parametrisation = {parametrisation!r} is not allowed: must be fraction or omega"
+        )
+    dtype = resolve_dtype(precision)
+    used = local_devices(devices)
+
+    def prepared(rows):
+        table = build_table(rows, preset=preset, params=params, overrides=overrides)
+        unstable = unstable_rows(table)
+        if unstable.any():
+            from touchdown.scenarios import stability_error
+
+            raise InputError(stability_error(table, unstable))
+        if len(table[list(STATIC_NAMES)].astype(str).drop_duplicates()) > 1:
+            raise InputError("design_prespin: every landing must share the static options")
+        config = config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
+        return config, jax.device_put(params_batch(table, dtype), _row_sharding(used))
+
+    config, base = prepared(population)
+    kernel = batched_kernel(config, devices=devices)
+    ratio = np.asarray(base.landing.speed / base.tyre.radius)  # omega0 per unit pre-spin
+    x_max = p_max if parametrisation == "fraction" else p_max * float(ratio.min())
+    unit = "-" if parametrisation == "fraction" else "rad/s"
+
+    def peaks(x, batch):
+        if parametrisation == "fraction":
+            prespin = jnp.full_like(batch.landing.prespin, x)
+        else:
+            prespin = jnp.minimum(x * batch.tyre.radius / batch.landing.speed, p_max)
+        landing = dataclasses.replace(batch.landing, prespin=prespin)
+        return kernel(dataclasses.replace(batch, landing=landing))[0]["peak_temp_c"]
+
+    log_n = float(np.log(len(ratio)))
+    goal = float(np.log(target) - np.log1p(-target))
+
+    def logit_exceedance(x):
+        u = (peaks(x, base) - t_crit) / sharpness
+        log_s = jax.nn.logsumexp(jax.nn.log_sigmoid(u)) - log_n
+        log_not = jax.nn.logsumexp(jax.nn.log_sigmoid(-u)) - log_n
+        return log_s - log_not
+
+    def setting_of(z):
+        return x_max * jax.nn.sigmoid(z)
+
+    @jax.custom_vjp
+    def loss(z):
+        return (logit_exceedance(setting_of(z)) - goal) ** 2
+
+    def loss_fwd(z):
+        x, dx = jax.jvp(setting_of, (z,), (jnp.ones_like(z),))
+        value, slope = jax.jvp(logit_exceedance, (x,), (dx,))
+        return (value - goal) ** 2, 2.0 * (value - goal) * slope
+
+    def loss_bwd(saved, g):
+        return (g * saved,)
+
+    loss.defvjp(loss_fwd, loss_bwd)
+    optimiser = optax.lbfgs()
+    value_and_grad = optax.value_and_grad_from_state(loss)
+
+    @jax.jit
+    def step(z, state):
+        value, grad = value_and_grad(z, state=state)
+        updates, state = optimiser.update(grad, state, z, value=value, grad=grad, value_fn=loss)
+        return optax.apply_updates(z, updates), state, value
+
+    z = jnp.asarray(0.0, dtype)  # the middle of the range
+    state = optimiser.init(z)
+    trace = []
+    for iteration in range(1, max_iter + 1):
+        with jax.numpy_dtype_promotion("standard"):  # optax mixes int32 and int64 counters
+            z, state, value = step(z, state)
+        trace.append(
+            {"iteration": iteration, "setting": float(setting_of(z)), "loss": float(value)}
+        )
+        if float(value) < 1e-10:
+            break
+    setting = float(setting_of(z))
+    x = jnp.asarray(setting, dtype)
+
+    hard = jax.jit(lambda x, batch: jnp.mean((peaks(x, batch) > t_crit).astype(dtype)))
+    smooth = jax.jit(lambda x: jnp.mean(jax.nn.sigmoid((peaks(x, base) - t_crit) / sharpness)))
+    out = {
+        "setting": setting,
+        "unit": unit,
+        "parametrisation": parametrisation,
+        "target": target,
+        "smooth_exceedance": float(smooth(x)),
+        "exceedance": float(hard(x, base)),
+        "rows": len(ratio),
+        "trace": pd.DataFrame(trace),
+    }
+    if check is not None:
+        _, fresh = prepared(check)
+        out["check_exceedance"] = float(hard(x, fresh))
+        out["check_rows"] = int(fresh.landing.speed.shape[0])
+    grid = np.linspace(0.0, x_max, curve_points)
+    out["curve"] = pd.DataFrame(
+        {"setting": grid, "exceedance": [float(hard(jnp.asarray(g, dtype), base)) for g in grid]}
+    )
+    return out
