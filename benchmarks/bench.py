@@ -11,6 +11,9 @@ bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling
 local devices), ``prespin`` (the minimum-pre-spin solver, once it exists). Every timing blocks on
 the result; compile time is measured by lowering and compiling ahead of time.
 
+The rows are the default (calibrated) preset's, except where the NumPy reference runs: it covers
+the rigid wheel, so that comparison runs the physical-estimate preset ``b747-400`` on both sides.
+
 Results are printed and written as JSON (default ``benchmarks/results/<date>-<platform>.json``);
 ``benchmarks/README.md`` records what was measured, with the command and the machine.
 """
@@ -101,11 +104,11 @@ def _rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3
 
 
-def _prepared(n: int, precision: str, devices=None):
+def _prepared(n: int, precision: str, devices=None, preset: str = "default"):
     """(compiled callable, its argument, compile seconds, config) for n envelope rows."""
     used = local_devices(devices)
     size = -(-n // len(used)) * len(used)  # whole shares per device
-    table = td.build_table(envelope(size))
+    table = td.build_table(envelope(size), preset=preset)
     config = _config(table)
     params = jax.device_put(params_batch(table, jnp_dtype(precision)), _row_sharding(used))
     kernel = batched_kernel(config, devices=devices)
@@ -153,12 +156,13 @@ def reference(args) -> dict:
     sys.path.insert(0, str(Path(__file__).parent))
     from numpy_reference import simulate as numpy_simulate
 
+    # the reference covers the rigid wheel: both sides run the physical-estimate preset
     n = args.reference_rows
-    table = td.build_table(envelope(n, seed=1))
+    table = td.build_table(envelope(n, seed=1), preset="b747-400")
     start = time.perf_counter()
     results = [numpy_simulate(table.iloc[i].to_dict()) for i in range(n)]
     numpy_s = time.perf_counter() - start
-    jax_rows = td.simulate(envelope(n, seed=1), precision="float64")
+    jax_rows = td.simulate(envelope(n, seed=1), preset="b747-400", precision="float64")
     worst = 0.0
     for i, r in enumerate(results):
         for m in td.METRICS:
@@ -166,7 +170,7 @@ def reference(args) -> dict:
             if np.isfinite(b):
                 worst = max(worst, abs(a - b) / max(abs(b), 1e-12))
     # JAX at the same precision (float64) in a large batch, as a user would run it
-    compiled, params, _, _ = _prepared(4096, "float64", args.devices)
+    compiled, params, _, _ = _prepared(4096, "float64", args.devices, preset="b747-400")
     jax.block_until_ready(compiled(params))
     jax_s = _best(lambda: compiled(params), 1)
     out = {
