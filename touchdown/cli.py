@@ -292,6 +292,18 @@ def build_parser() -> argparse.ArgumentParser:
     val.add_argument("--preset", default="default", help="parameter preset")
     val.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
     val.add_argument("--format", choices=("table", "json", "csv"), default="table", dest="fmt")
+    plot = sub.add_parser(
+        "plot",
+        help="figures (PNG and SVG) of a sweep or pre-spin dataset",
+        description="Heat maps of peak temperature and wear over two inputs (others averaged) "
+        "with the 200 degC contour and the peak-temperature distribution, or the minimum "
+        "pre-spin map of a `touchdown prespin` dataset. Rows that are not ok are left out and "
+        "counted.",
+    )
+    plot.add_argument("directory", help="dataset directory (part-*.parquet)")
+    plot.add_argument("--out", required=True, metavar="FIGDIR", help="folder for the figures")
+    plot.add_argument("--x", help="input on the x axis (default: the most varied)")
+    plot.add_argument("--y", help="input on the y axis (default: the second most varied)")
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument(
         "--format",
@@ -626,6 +638,22 @@ def _prespin(args) -> str:
     return json.dumps(manifest, indent=2)
 
 
+def _plot(args) -> str:
+    from pathlib import Path
+
+    from touchdown.plot import plot_dataset
+
+    if not Path(args.directory).is_dir():
+        raise InputError(f"directory {args.directory!r} does not exist")
+    try:
+        written, left_out = plot_dataset(args.directory, args.out, args.x, args.y)
+    except (ValueError, KeyError) as err:
+        raise InputError(str(err)) from None
+    lines = [f"wrote {p}" for p in written]
+    lines.append(f"left out {left_out} rows that are not ok (failed, unstable or unreachable)")
+    return "\n".join(lines)
+
+
 def _params(args) -> str:
     rows = []
     for name, (_, _, spec) in REGISTRY.items():
@@ -673,6 +701,7 @@ def main(argv: list[str] | None = None) -> int:
             "prespin": _prespin,
             "calibrate": _calibrate,
             "validate": _validate,
+            "plot": _plot,
             "params": _params,
         }
         text = commands[args.command](args)

@@ -1,0 +1,64 @@
+# ---
+# jupyter:
+#   jupytext:
+#     formats: py:percent
+#     text_representation:
+#       extension: .py
+#       format_name: percent
+# ---
+
+# %% [markdown]
+# # The minimum pre-spin
+#
+# The headline question: how fast must the wheel turn before touchdown so that the peak tread
+# temperature stays at or below 200 °C? Two assumptions: the whole wheel keeps its pre-spin, or
+# only the rim is spun and shares its momentum with a tread at rest (the thesis's FE model).
+
+# %%
+import numpy as np
+from _setup import FIGURES, NUMERICS, SMALL
+
+import touchdown as td
+from touchdown import plot
+from touchdown.prespin import design_prespin
+
+speeds = np.linspace(55.0, 95.0, 3 if SMALL else 9)
+sinks = np.linspace(0.5, 5.0, 3 if SMALL else 10)
+rows = [{"speed": float(v), "sink_rate": float(s)} for s in sinks for v in speeds]
+modes = ("whole", "rim_only")
+prespin = td.min_prespin(rows, t_crit=200.0, prespin_modes=modes, overrides=NUMERICS)
+print(prespin.groupby("tyre.prespin_mode")["status"].value_counts())
+
+# %%
+figure, left_out = plot.prespin_figure(prespin)
+plot.save(figure, FIGURES / "03_min_prespin_map")
+print("unreachable or failed, left out:", left_out)
+
+# %% [markdown]
+# One pre-spin for a whole landing population, so that at most 1 % of the landings exceed
+# 200 °C (robust design with optax).
+
+# %%
+population = td.load_spec(td.sweep.default_spec_path().with_name("monte_carlo.toml"))
+landings = population.design().to_dict("records")
+size = 24 if SMALL else 256
+design = design_prespin(
+    landings[:size],
+    t_crit=200.0,
+    target=0.1 if SMALL else 0.01,
+    check=landings[1000 : 1000 + 4 * size],
+    curve_points=5 if SMALL else 11,
+    overrides=NUMERICS,
+)
+print(
+    f"setting {design['setting']:.3f}: exceedance {design['exceedance']:.2%} on the population, "
+    f"{design['check_exceedance']:.2%} on a fresh sample"
+)
+figure = plot.tradeoff_figure(design["curve"], design["setting"], design["target"])
+plot.save(figure, FIGURES / "03_robust_design_tradeoff")
+
+# %% [markdown]
+# Reading: with the whole wheel spun, about a tenth to a third of the ground speed keeps the
+# tread below 200 °C over the envelope; with only the rim spun it takes two to four times more,
+# and the fast, hard landings cannot be kept cool at all. The thesis's "50 % is enough" is the
+# rim-only answer for the nominal landing.

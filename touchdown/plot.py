@@ -1,0 +1,256 @@
+"""Figures for reports (matplotlib, Agg): one landing, a sweep, the minimum pre-spin map, the
+robust-design trade-off. Every axis names its quantity and unit; :func:`save` writes PNG and SVG.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+#: axis labels of the quantities the figures show
+LABELS = {
+    "speed": "ground speed [m/s]",
+    "sink_rate": "sink rate [m/s]",
+    "prespin": "pre-spin [-]",
+    "mu": "friction coefficient [-]",
+    "t_runway": "runway temperature [°C]",
+    "peak_temp_c": "peak reported tread temperature [°C]",
+    "peak_surface_temp_c": "peak surface temperature [°C]",
+    "wear_g": "rubber worn per wheel [g]",
+    "skid_time_s": "skid time [s]",
+    "friction_energy_j": "friction energy [J]",
+    "min_prespin": "minimum pre-spin [-]",
+}
+
+
+def _pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"font.size": 10, "axes.titlesize": 10, "figure.dpi": 120})
+    return plt
+
+
+def label(name: str) -> str:
+    return LABELS.get(name, name)
+
+
+def save(figure, stem: str | Path) -> list[Path]:
+    """Write ``stem.png`` and ``stem.svg``; returns the paths."""
+    stem = Path(stem)
+    stem.parent.mkdir(parents=True, exist_ok=True)
+    paths = [stem.with_suffix(".png"), stem.with_suffix(".svg")]
+    for path in paths:
+        figure.savefig(path, bbox_inches="tight")
+    return paths
+
+
+def landing_figure(histories: Sequence[dict], labels: Sequence[str]):
+    """Time series of one or more landings overlaid (e.g. static and pre-spun): load and
+    friction force, wheel and free-rolling speed, slip ratio, friction flux, wear rate."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(3, 2, figsize=(10, 9), sharex=True)
+    for history, name in zip(histories, labels, strict=True):
+        t = history["time_s"]
+        axes[0, 0].plot(t, history["load_n"] / 1e3, label=f"{name}: load")
+        axes[0, 0].plot(t, history["friction_force_n"] / 1e3, "--", label=f"{name}: friction")
+        axes[0, 1].plot(t, history["omega_rad_s"], label=f"{name}: wheel")
+        axes[0, 1].plot(t, history["free_rolling_omega_rad_s"], ":", label=f"{name}: free rolling")
+        axes[1, 0].plot(t, history["slip"], label=name)
+        axes[1, 1].plot(t, history["friction_flux_w_m2"] / 1e6, label=name)
+        rate = np.gradient(history["wear_g"], t)
+        axes[2, 0].plot(t, rate, label=name)
+        axes[2, 1].plot(t, history["reported_temp_c"].max(axis=1), label=name)
+    titles = [
+        ("vertical load / friction force [kN]", axes[0, 0]),
+        ("wheel speed [rad/s]", axes[0, 1]),
+        ("slip ratio [-]", axes[1, 0]),
+        ("mean friction flux over the patch [MW/m²]", axes[1, 1]),
+        ("wear rate [g/s]", axes[2, 0]),
+        ("hottest reported tread temperature [°C]", axes[2, 1]),
+    ]
+    for text, ax in titles:
+        ax.set_ylabel(text)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    for ax in axes[-1]:
+        ax.set_xlabel("time after first contact [s]")
+    fig.tight_layout()
+    return fig
+
+
+def tread_figure(history: dict, title: str = ""):
+    """The reported tread temperature over tread position and time, and the depth profile of
+    the hottest column at its hottest moment."""
+    plt = _pyplot()
+    fig, (left, right) = plt.subplots(1, 2, figsize=(11, 4), width_ratios=[2, 1])
+    reported = history["reported_temp_c"]  # (time, n_theta)
+    t = history["time_s"]
+    n_theta = reported.shape[1]
+    image = left.imshow(
+        reported.T,
+        aspect="auto",
+        origin="lower",
+        extent=(t[0], t[-1], 0, 360),
+        cmap="inferno",
+    )
+    fig.colorbar(image, ax=left, label="reported tread temperature [°C]")
+    left.set_xlabel("time after first contact [s]")
+    left.set_ylabel("tread position [degrees around the wheel]")
+    left.set_title(title)
+    step, column = np.unravel_index(np.argmax(reported), reported.shape)
+    field = history["temperature_c"][step, column]  # (n_z,)
+    right.plot(field, np.arange(field.size), marker="o")
+    right.invert_yaxis()
+    right.set_xlabel("temperature [°C]")
+    right.set_ylabel("cell from the surface (graded grid) [-]")
+    right.set_title(f"column {column} of {n_theta} at t = {t[step]:.3f} s")
+    right.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig
+
+
+def _usable(frame: pd.DataFrame, metric: str) -> tuple[pd.DataFrame, int]:
+    ok = frame["ok"].astype(bool) & np.isfinite(frame[metric].astype(float))
+    return frame[ok], int((~ok).sum())
+
+
+def map_figure(frame: pd.DataFrame, x: str, y: str, metrics: Sequence[str], t_crit: float = 200.0):
+    """Heat maps of ``metrics`` over two axes of a sweep (other axes averaged), the t_crit
+    contour drawn on temperatures. Returns (figure, rows left out)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4.2), squeeze=False)
+    left_out = 0
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        usable, dropped = _usable(frame, metric)
+        left_out = max(left_out, dropped)
+        grid = usable.pivot_table(index=y, columns=x, values=metric, aggfunc="mean")
+        xs, ys = grid.columns.to_numpy(dtype=float), grid.index.to_numpy(dtype=float)
+        mesh = ax.pcolormesh(xs, ys, grid.to_numpy(), shading="nearest", cmap="viridis")
+        fig.colorbar(mesh, ax=ax, label=label(metric))
+        if metric.endswith("temp_c") and grid.size > 3:
+            values = grid.to_numpy()
+            if np.nanmin(values) < t_crit < np.nanmax(values):
+                contour = ax.contour(xs, ys, values, levels=[t_crit], colors="white")
+                ax.clabel(contour, fmt=f"{t_crit:g} °C")
+        ax.set_xlabel(label(x))
+        ax.set_ylabel(label(y))
+    fig.tight_layout()
+    return fig, left_out
+
+
+def distribution_figure(frame: pd.DataFrame, metric: str = "peak_temp_c", t_crit: float = 200.0):
+    """Histogram and exceedance curve of a metric over a (Monte-Carlo) population."""
+    plt = _pyplot()
+    usable, dropped = _usable(frame, metric)
+    values = np.sort(usable[metric].to_numpy(dtype=float))
+    fig, (hist, exceed) = plt.subplots(1, 2, figsize=(10, 4))
+    hist.hist(values, bins=40, color="tab:blue")
+    hist.set_xlabel(label(metric))
+    hist.set_ylabel("landings [-]")
+    exceedance = 1.0 - np.arange(1, values.size + 1) / max(values.size, 1)
+    exceed.semilogy(values, np.maximum(exceedance, 1.0 / max(values.size, 1)))
+    exceed.set_xlabel(label(metric))
+    exceed.set_ylabel("probability of exceeding [-]")
+    for ax in (hist, exceed):
+        if metric.endswith("temp_c"):
+            ax.axvline(t_crit, color="tab:red", linestyle="--", label=f"{t_crit:g} °C")
+            ax.legend()
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    return fig, dropped
+
+
+def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
+    """The minimum pre-spin map (one panel per pre-spin mode present)."""
+    modes = sorted(frame["tyre.prespin_mode"].unique()) if "tyre.prespin_mode" in frame else [None]
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(modes), figsize=(5.5 * len(modes), 4.2), squeeze=False)
+    left_out = 0
+    for ax, mode in zip(axes[0], modes, strict=True):
+        part = frame if mode is None else frame[frame["tyre.prespin_mode"] == mode]
+        usable, dropped = _usable(part, "min_prespin")
+        left_out += dropped
+        grid = usable.pivot_table(index=y, columns=x, values="min_prespin", aggfunc="mean")
+        mesh = ax.pcolormesh(
+            grid.columns.to_numpy(dtype=float),
+            grid.index.to_numpy(dtype=float),
+            grid.to_numpy(),
+            shading="nearest",
+            cmap="magma_r",
+            vmin=0.0,
+        )
+        fig.colorbar(mesh, ax=ax, label=label("min_prespin"))
+        ax.set_xlabel(label(x))
+        ax.set_ylabel(label(y))
+        ax.set_title(
+            {"whole": "pre-spin of the whole wheel", "rim_only": "pre-spin of the rim only"}.get(
+                mode, f"pre-spin mode: {mode}"
+            )
+        )
+    fig.tight_layout()
+    return fig, left_out
+
+
+def tradeoff_figure(curve: pd.DataFrame, setting: float | None = None, target: float | None = None):
+    """Exceedance probability against the pre-spin setting (robust design)."""
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(5.5, 4))
+    ax.plot(curve["setting"], curve["exceedance"], marker="o")
+    if setting is not None:
+        ax.axvline(setting, color="tab:green", linestyle="--", label=f"design {setting:.3f}")
+    if target is not None:
+        ax.axhline(target, color="tab:red", linestyle=":", label=f"target {target:g}")
+    ax.set_xlabel("pre-spin setting [-]")
+    ax.set_ylabel("probability of exceeding t_crit [-]")
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    return fig
+
+
+def plot_dataset(
+    directory: str | Path, out: str | Path, x: str | None = None, y: str | None = None
+):
+    """Figures for a sweep or pre-spin dataset directory; returns (written paths, rows left out).
+
+    Sweeps: maps of peak temperature and wear over ``x`` × ``y`` (default: the two inputs with
+    the most distinct values) and the peak-temperature distribution. Pre-spin datasets: the map.
+    """
+    from touchdown.sweep import read_dataset
+
+    frame = read_dataset(directory)
+    if frame.empty:
+        raise ValueError(f"{directory}: no part-*.parquet files")
+    inputs = [c for c in ("speed", "sink_rate", "prespin", "mu", "t_runway") if c in frame]
+    varying = sorted(inputs, key=lambda c: -frame[c].nunique())
+    x = x or varying[0]
+    y = y or (varying[1] if len(varying) > 1 else varying[0])
+    out = Path(out)
+    written: list[Path] = []
+    if "min_prespin" in frame:
+        fig, left_out = prespin_figure(frame, x, y)
+        written += save(fig, out / "min_prespin_map")
+        return written, left_out
+    fig, left_out = map_figure(frame, x, y, ["peak_temp_c", "wear_g"])
+    written += save(fig, out / "peak_temp_and_wear_map")
+    fig, _ = distribution_figure(frame)
+    written += save(fig, out / "peak_temp_distribution")
+    return written, left_out
+
+
+__all__ = [
+    "distribution_figure",
+    "landing_figure",
+    "map_figure",
+    "plot_dataset",
+    "prespin_figure",
+    "save",
+    "tradeoff_figure",
+    "tread_figure",
+]
