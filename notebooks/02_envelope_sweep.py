@@ -49,7 +49,7 @@ print("left out:", left_out)
 # distributions).
 
 # %%
-population = td.load_spec(Path(td.sweep.default_spec_path()).with_name("monte_carlo.toml"))
+population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
 rows = population.design().head(64 if SMALL else 2000)
 landings = td.simulate(rows, overrides=NUMERICS)
 figure, dropped = plot.distribution_figure(landings, "peak_temp_c")

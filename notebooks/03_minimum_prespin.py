@@ -39,7 +39,7 @@ print("unreachable or failed, left out:", left_out)
 # 200 °C (robust design with optax).
 
 # %%
-population = td.load_spec(td.sweep.default_spec_path().with_name("monte_carlo.toml"))
+population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
 landings = population.design().to_dict("records")
 size = 24 if SMALL else 256
 design = design_prespin(

@@ -597,17 +597,11 @@ def _prespin(args) -> str:
             precision=args.precision, devices=args.devices, **options,
         )  # fmt: skip
         return emit(frame, args.fmt, PRESPIN_COLUMNS)
-    from importlib import resources
-    from pathlib import Path
-
-    from touchdown.sweep import load_spec, parse_shard, run_sweep
+    from touchdown.sweep import default_spec_path, load_spec, parse_shard, run_sweep
 
     if args.settings:
         raise InputError("--set applies to command-line rows; in sweep mode put it in [fixed]")
-    default = resources.files("touchdown") / "sweeps" / "prespin_map.toml"
-    if not default.is_file():  # running from a source tree
-        default = Path(__file__).resolve().parents[1] / "sweeps" / "prespin_map.toml"
-    spec = load_spec(args.spec or str(default))
+    spec = load_spec(args.spec or default_spec_path("prespin_map"))
     if "prespin" in spec.design().columns:
         raise InputError(f"{spec.source}: remove the prespin axis: it is what the solver finds")
     from touchdown.prespin import check_options

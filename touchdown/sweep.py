@@ -92,12 +92,12 @@ class SweepSpec:
         return design.reset_index(drop=True)
 
 
-def default_spec_path() -> Path:
-    """The embedded default sweep (shipped in the wheel; the source tree's ``sweeps/``)."""
-    packaged = resources.files("touchdown") / "sweeps" / "default.toml"
+def default_spec_path(name: str = "default") -> Path:
+    """A shipped sweep file, ``sweeps/<name>.toml`` (in the wheel, or the source tree's)."""
+    packaged = resources.files("touchdown") / "sweeps" / f"{name}.toml"
     if packaged.is_file():
         return Path(str(packaged))
-    return Path(__file__).resolve().parents[1] / "sweeps" / "default.toml"
+    return Path(__file__).resolve().parents[1] / "sweeps" / f"{name}.toml"
 
 
 def load_spec(path: str | Path | None = None) -> SweepSpec:
