@@ -150,6 +150,38 @@ def _bucket(n: int, chunk_size: int, n_devices: int = 1) -> int:
     return -(-size // n_devices) * n_devices
 
 
+def chunks(
+    table: pd.DataFrame,
+    *,
+    dtype,
+    chunk_size: int,
+    skip: np.ndarray | None = None,
+    devices: int | None = None,
+):
+    """The padded, device-split chunks of a resolved table, grouped by static configuration.
+
+    Yields ``(config, rows, params)``: the group's :class:`Config`, the table positions of the
+    chunk's real rows, and their ``Params`` batch padded (by repeating the last row) to a bucketed
+    length and placed over ``devices`` local devices (None: all). Rows in ``skip`` are left out.
+    """
+    if chunk_size < 1:
+        raise InputError(f"chunk_size = {chunk_size} is not allowed: must be >= 1")
+    skip = np.zeros(len(table), bool) if skip is None else skip
+    used = local_devices(devices)
+    sharding = _row_sharding(used)
+    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
+    for _, index in table.groupby(static, sort=False).indices.items():
+        index = index[~skip[index]]
+        if index.size == 0:
+            continue
+        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
+        size = _bucket(index.size, chunk_size, len(used))
+        for start in range(0, index.size, size):
+            rows = index[start : start + size]
+            padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
+            yield config, rows, jax.device_put(params_batch(table.iloc[padded], dtype), sharding)
+
+
 def run_table(
     table: pd.DataFrame,
     *,
@@ -166,30 +198,15 @@ def run_table(
     Returns:
         metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``).
     """
-    if chunk_size < 1:
-        raise InputError(f"chunk_size = {chunk_size} is not allowed: must be >= 1")
     n = len(table)
     out = {name: np.full(n, np.nan) for name in METRICS + EXTRA_METRICS}
     out["bounced"] = np.zeros(n, bool)
     out["status"] = np.full(n, UNSTABLE, np.int32)
-    skip = np.zeros(n, bool) if skip is None else skip
-    used = local_devices(devices)
-    sharding = _row_sharding(used)
-    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
-    for _, index in table.groupby(static, sort=False).indices.items():
-        index = index[~skip[index]]
-        if index.size == 0:
-            continue
-        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
-        kernel = batched_kernel(config, devices=devices)
-        size = _bucket(index.size, chunk_size, len(used))
-        for start in range(0, index.size, size):
-            rows = index[start : start + size]
-            padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
-            batch = jax.device_put(params_batch(table.iloc[padded], dtype), sharding)
-            metrics, _ = kernel(batch)
-            for name, values in jax.device_get(metrics).items():
-                out[name][rows] = np.asarray(values)[: rows.size]
+    parts = chunks(table, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices)
+    for config, rows, batch in parts:
+        metrics, _ = batched_kernel(config, devices=devices)(batch)
+        for name, values in jax.device_get(metrics).items():
+            out[name][rows] = np.asarray(values)[: rows.size]
     return out
 
 

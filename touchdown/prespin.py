@@ -23,9 +23,9 @@ import numpy as np
 import pandas as pd
 
 from touchdown.batch import (
-    _bucket,
     _row_sharding,
     batched_kernel,
+    chunks,
     local_devices,
     params_batch,
     resolve_dtype,
@@ -171,26 +171,16 @@ def solve_table(
         "converged": np.zeros(n, bool),
         "status": np.full(n, UNSTABLE, np.int32),
     }
-    skip = unstable_rows(table)
-    used = local_devices(devices)
-    sharding = _row_sharding(used)
-    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
-    for _, index in table.groupby(static, sort=False).indices.items():
-        index = index[~skip[index]]
-        if index.size == 0:
-            continue
-        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
+    parts = chunks(
+        table, dtype=dtype, chunk_size=chunk_size, skip=unstable_rows(table), devices=devices
+    )
+    for config, rows, params in parts:
         solver = solver_kernel(config, n_scan, max_iter, devices)
-        size = _bucket(index.size, chunk_size, len(used))
-        for start in range(0, index.size, size):
-            rows = index[start : start + size]
-            padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
-            params = jax.device_put(params_batch(table.iloc[padded], dtype), sharding)
-            result = jax.device_get(
-                solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
-            )
-            for name, values in zip(RESULT_COLUMNS, result, strict=True):
-                out[name][rows] = np.asarray(values)[: rows.size]
+        result = jax.device_get(
+            solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
+        )
+        for name, values in zip(RESULT_COLUMNS, result, strict=True):
+            out[name][rows] = np.asarray(values)[: rows.size]
     return out
 
 
