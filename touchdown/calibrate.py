@@ -259,6 +259,8 @@ class Objective:
     bounds: dict[str, tuple[float, float]]
     fixed: dict[str, Any]
     reference: Reference
+    preset: str
+    params: Any  # parameter file or mapping under the fixed settings
     z0: Any
     values_of: Callable  # z -> parameter values
     residuals: Callable  # z -> (rows, metrics) scaled, weighted residuals
@@ -369,6 +371,8 @@ def objective(
         bounds=limits,
         fixed=fixed,
         reference=ref,
+        preset=preset,
+        params=params,
         z0=jnp.asarray(np.log(unit / (1.0 - unit))),
         values_of=values_of,
         residuals=residuals,
@@ -380,16 +384,10 @@ def calibrate(
     reference: str | Path | Reference | None,
     fit: Sequence[str],
     *,
-    metrics: Sequence[str] | None = None,
-    weights: Mapping[str, float] | None = None,
-    bounds: Mapping[str, Sequence[float]] | None = None,
-    start: Mapping[str, float] | None = None,
-    preset: str = "default",
-    params: str | Path | Mapping[str, Any] | None = None,
-    overrides: Mapping[str, Any] | None = None,
     max_iter: int = 60,
     tolerance: float = 1e-7,
     progress: Callable[[str], None] | None = print,
+    **options: Any,
 ) -> Calibration:
     """Fit ``fit`` (traced dotted names) so that the model matches the reference metrics.
 
@@ -400,21 +398,20 @@ def calibrate(
         metrics: metric columns to match (default: those of :data:`DEFAULT_METRICS` present).
         weights: metric -> weight in the loss (default 1 each).
         start: initial values (default: the preset's, moved inside the bounds).
+        preset, params: the parameter set the fit starts from.
         overrides: fixed settings for every row (model options such as ``tyre.wheel_model``).
         max_iter, tolerance: L-BFGS (optax, zoom line search) iterations; stop when the loss
             changes by less than ``tolerance`` (relative) or the gradient norm in z falls below it.
         progress: called with one line per iteration (None: silent).
 
-    Runs in float64 (enables JAX's x64 mode).
+    ``metrics``, ``weights``, ``bounds``, ``start``, ``preset``, ``params`` and ``overrides``
+    go to :func:`objective`. Runs in float64 (enables JAX's x64 mode).
     """
     import optax
 
     from touchdown.batch import simulate
 
-    obj = objective(
-        reference, fit, metrics=metrics, weights=weights, bounds=bounds, start=start,
-        preset=preset, params=params, overrides=overrides,
-    )  # fmt: skip
+    obj = objective(reference, fit, **options)
     optimiser = optax.lbfgs()
     z = obj.z0
     state = optimiser.init(z)
@@ -448,8 +445,8 @@ def calibrate(
     fitted = {n: float(v) for n, v in zip(obj.fit, np.asarray(obj.values_of(z)), strict=True)}
     model = simulate(
         obj.reference.inputs,
-        preset=preset,
-        params=params,
+        preset=obj.preset,
+        params=obj.params,
         overrides={**obj.fixed, **fitted},
         precision="float64",
     )

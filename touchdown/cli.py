@@ -137,17 +137,22 @@ def start_devices(requested: int | None) -> None:
         pass
 
 
-def _add_sweep_options(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+def _add_dataset_options(p: argparse.ArgumentParser) -> None:
+    """Options of every command that writes a chunked dataset (after --out)."""
     p.add_argument("--resume", action="store_true", help="rerun only missing chunks")
     p.add_argument("--shard", metavar="I/N", help="run chunks k with k %% N == I (0 <= I < N) only")
     p.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _add_sweep_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    _add_dataset_options(p)
     p.add_argument(
         "--precision", choices=("float32", "float64"), help="override the spec's precision"
     )
     p.add_argument("--preset", default="default", help="named parameter preset")
     p.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_devices(p)
 
 
@@ -231,10 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     pre.add_argument("spec", nargs="?", help="sweep TOML file (with --out)")
     pre.add_argument("--out", metavar="DIR", help="write a parquet dataset (sweep mode)")
-    pre.add_argument("--resume", action="store_true", help="rerun only missing chunks")
-    pre.add_argument("--shard", metavar="I/N", help="run chunks k with k %% N == I only")
-    pre.add_argument("--chunk-size", type=int, help="rows per chunk (default: the spec's, 1024)")
-    pre.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_dataset_options(pre)
     for option in ("speed", "sink_rate", "mu", "surface", "friction"):
         pre.add_argument(
             f"--{option.replace('_', '-')}", dest=option, metavar="LIST", help=RUN_LISTS[option][1]

@@ -35,16 +35,22 @@ def force_per_load(slip_speed, params: Params, config: Config):
 def temperature_factor(surface_temperature, params: Params, config: Config):
     """Friction factor of a hot tread, multiplying mu (MODEL.md section 7).
 
-    ``off``: 1. ``exponential``: floor + (1 - floor) exp(-max(T_s - T_ref, 0) / T_scale) with T_s
-    [degC] the surface temperature under the patch: 1 up to ``friction.temp_ref``, then falling
+    ``off``: None (no factor: the callers leave mu alone, nothing is computed in the scan).
+    ``exponential``: floor + (1 - floor) exp(-max(T_s - T_ref, 0) / T_scale) with T_s [degC] the
+    surface temperature under the patch: 1 up to ``friction.temp_ref``, then falling
     towards ``friction.temp_floor`` over ``friction.temp_scale`` kelvin (rubber softening, then
     reversion and decomposition of the surface layer). The form and defaults are an assumption.
     """
     if config.friction_temperature == "off":
-        return 1.0 + 0.0 * surface_temperature
+        return None
     f = params.friction
     excess = jnp.maximum(surface_temperature - f.temp_ref, 0.0)
     return f.temp_floor + (1.0 - f.temp_floor) * jnp.exp(-excess / f.temp_scale)
+
+
+def scaled(force_ratio, factor):
+    """``force_ratio`` times ``factor``, or unchanged for no factor (None)."""
+    return force_ratio if factor is None else factor * force_ratio
 
 
 def spin_step(
@@ -57,22 +63,22 @@ def spin_step(
     drive_torque,
     *,
     inertia=None,
-    mu_factor=1.0,
+    mu_factor=None,
 ):
     """Advance wheel speed omega [rad/s] by ``dt`` under friction and a drive torque [N m].
 
     I omega' = F_x r_e + drive_torque (I: ``inertia``, default ``tyre.inertia``; F_x scaled by
-    ``mu_factor``, see :func:`temperature_factor`), with f linearised around the current slip speed
-    (f(v_s + dv) ~ f + f' dv, dv = -r_e d_omega): the backward-Euler-like step stays stable as
-    v_eps -> 0 while the step itself remains explicit. f' is clipped at 0 so a falling
-    friction curve never weakens the implicit damping.
+    ``mu_factor`` unless None, see :func:`temperature_factor`), with f linearised around the
+    current slip speed (f(v_s + dv) ~ f + f' dv, dv = -r_e d_omega): the backward-Euler-like
+    step stays stable as v_eps -> 0 while the step itself remains explicit. f' is clipped at 0
+    so a falling friction curve never weakens the implicit damping.
 
     Returns:
         (new omega [rad/s], the friction force F_x [N] actually applied in the step).
     """
     slip_speed = params.landing.speed - rolling_radius * omega
     f, df = jax.jvp(
-        lambda vs: mu_factor * force_per_load(vs, params, config),
+        lambda vs: scaled(force_per_load(vs, params, config), mu_factor),
         (slip_speed,),
         (1.0 + 0.0 * slip_speed,),
     )

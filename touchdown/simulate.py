@@ -18,7 +18,7 @@ from jax import lax
 
 from touchdown import thermal, wear
 from touchdown._smooth import safe_divide
-from touchdown.friction import force_per_load, spin_step, temperature_factor
+from touchdown.friction import force_per_load, scaled, spin_step, temperature_factor
 from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
 from touchdown.params import Config, Params
 from touchdown.tyre import band_width, contact_patch, rolling_radius
@@ -117,9 +117,6 @@ def _initial_state(params: Params, config: Config, cells) -> State:
         "max_omega": rim0,
         "min_omega": rim0,
         "max_slip": rim_slip0,
-        "max_omega_ring": omega0,
-        "min_omega_ring": omega0,
-        "max_slip_ring": slip0,
         "full_skid_time": jnp.where(slip0 < FULL_SKID_SLIP, zero, jnp.nan),
         "skid_time": zero,
         "smooth_skid_time": zero,
@@ -133,6 +130,8 @@ def _initial_state(params: Params, config: Config, cells) -> State:
         "rotation_dt": zero,
         "slip_work": zero,
     }
+    if config.wheel_model == "ring":  # the tread's own extremes (the rigid wheel's are the rim's)
+        mech.update(max_omega_ring=omega0, min_omega_ring=omega0, max_slip_ring=slip0)
     heat = {
         "peak_temp": landing.t_tread0,
         "time_of_peak_temp": zero,
@@ -146,8 +145,9 @@ def _initial_state(params: Params, config: Config, cells) -> State:
         "peak_wear_rate": zero,
         "flux": zero,
         "friction_force": zero,
-        "contact_temp": landing.t_tread0,  # surface temperature under the patch [degC]
     }
+    if config.friction_temperature != "off":
+        heat["contact_temp"] = landing.t_tread0  # surface temperature under the patch [degC]
     return State(gear0, zero, omega0, rim0, zero, temperature, mech, heat)
 
 
@@ -158,13 +158,13 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     speed = params.landing.speed
     time = m["step"].astype(speed.dtype) * dt
     radius = rolling_radius(state.gear.axle, params, config)
-    factor = temperature_factor(state.heat["contact_temp"], params, config)
+    factor = temperature_factor(state.heat.get("contact_temp"), params, config)
     torque = params.landing.spin_torque
     if config.rig_mode == "on":  # load, speed and slip held by the rig
         gear_new, load = state.gear, params.rig.load
         omega_new = rim_new = state.omega
-        friction_force = (
-            load * factor * force_per_load(speed - radius * state.omega, params, config)
+        friction_force = load * scaled(
+            force_per_load(speed - radius * state.omega, params, config), factor
         )
         twist_new = state.twist
     else:
@@ -196,7 +196,10 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
     power = friction_force * slip_speed_mid
     area, _, length = contact_patch(load, params)
     slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
-    rim_slip_new = slip_ratio(rim_new, gear_new.axle, params, config)
+    # one body (rigid wheel, rig): the rim's slip is the tread's
+    rim_slip_new = (
+        slip_new if rim_new is omega_new else slip_ratio(rim_new, gear_new.axle, params, config)
+    )
     full_skid_now = (m["slip"] >= FULL_SKID_SLIP) & (slip_new < FULL_SKID_SLIP)
     settles_now = (m["slip"] >= SETTLED_SLIP) & (slip_new < SETTLED_SLIP)
     sharp = config.slip_sharpness
@@ -208,9 +211,6 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
         "max_omega": jnp.maximum(m["max_omega"], rim_new),
         "min_omega": jnp.minimum(m["min_omega"], rim_new),
         "max_slip": jnp.maximum(m["max_slip"], rim_slip_new),
-        "max_omega_ring": jnp.maximum(m["max_omega_ring"], omega_new),
-        "min_omega_ring": jnp.minimum(m["min_omega_ring"], omega_new),
-        "max_slip_ring": jnp.maximum(m["max_slip_ring"], slip_new),
         "full_skid_time": jnp.where(
             jnp.isnan(m["full_skid_time"]) & full_skid_now,
             _crossing_time(time, dt, m["slip"], slip_new, FULL_SKID_SLIP),
@@ -232,6 +232,12 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
         "rotation_dt": m["rotation_dt"] + dt * (state.rotation + 0.5 * dt * omega_mid),
         "slip_work": m["slip_work"] + dt * load * jnp.abs(slip_speed_mid),
     }
+    if config.wheel_model == "ring":
+        mech.update(
+            max_omega_ring=jnp.maximum(m["max_omega_ring"], omega_new),
+            min_omega_ring=jnp.minimum(m["min_omega_ring"], omega_new),
+            max_slip_ring=jnp.maximum(m["max_slip_ring"], slip_new),
+        )
     heat = {**state.heat, "friction_force": friction_force}
     rotation = state.rotation + dt * omega_mid
     return State(gear_new, rotation, omega_new, rim_new, twist_new, state.temperature, mech, heat)
@@ -286,9 +292,11 @@ def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
         "peak_wear_rate": jnp.maximum(h["peak_wear_rate"], wear_step / dt),
         "flux": flux,
         "friction_force": h["friction_force"],
-        # what the friction of the next interval sees (explicit coupling, one thermal step late)
-        "contact_temp": jnp.where(jnp.sum(share) > 0, jnp.sum(share * surface), h["contact_temp"]),
     }
+    if "contact_temp" in h:  # what the next interval's friction sees (one thermal step late)
+        heat["contact_temp"] = jnp.where(
+            jnp.sum(share) > 0, jnp.sum(share * surface), h["contact_temp"]
+        )
     mech = {**m, **{k: 0.0 * m[k] for k in _INTERVAL_KEYS}}
     return State(
         state.gear, state.rotation, state.omega, state.rim_omega, state.twist, temperature,
@@ -307,7 +315,6 @@ def _record(state: State, params: Params, config: Config, cells):
         "friction_force_n": h["friction_force"],
         "omega_rad_s": state.rim_omega,
         "ring_omega_rad_s": state.omega,
-        "contact_surface_temp_c": h["contact_temp"],
         "free_rolling_omega_rad_s": params.landing.speed / radius,
         "slip": m["slip"],
         "axle_m": state.gear.axle,
@@ -414,9 +421,9 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
         "final_slip": m["slip"],
         "tread_heat_stored_j": stored,
         "convection_loss_j": h["convection_loss"],
-        "max_omega_ring_rad_s": m["max_omega_ring"],
-        "min_omega_ring_rad_s": m["min_omega_ring"],
-        "max_slip_ring": m["max_slip_ring"],
+        "max_omega_ring_rad_s": m.get("max_omega_ring", m["max_omega"]),
+        "min_omega_ring_rad_s": m.get("min_omega_ring", m["min_omega"]),
+        "max_slip_ring": m.get("max_slip_ring", m["max_slip"]),
         "bounced": m["bounced"],
     }
     finite = jnp.isfinite(state.omega) & jnp.all(jnp.isfinite(state.temperature))
