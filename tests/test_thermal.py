@@ -75,7 +75,8 @@ def test_partition_options_agree_with_each_other(small):
         {"thermal.partition": "contact", "thermal.runway_conductivity": 1e-12},
         {"thermal.partition": "fixed", "thermal.eta": 1.0},
     ]
-    out = td.simulate(rows, overrides=small)
+    # one thermal step for all (`contact` would otherwise default to a shorter one)
+    out = td.simulate(rows, overrides={**small, "numerics.thermal_every": 20})
     for metric in ("peak_temp_c", "wear_g", "tread_energy_j"):
         np.testing.assert_allclose(out[metric][0], out[metric][1], rtol=1e-9)
         np.testing.assert_allclose(out[metric][2], out[metric][3], rtol=1e-4)
@@ -96,10 +97,10 @@ def test_contact_partition_feels_the_runway(small):
 CONVERGENCE = {
     "base": {},
     "substep": {"numerics.thermal_every": 5},
-    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 40},
+    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 80},
     "n_theta": {"numerics.n_theta": 512},
     "n_z": {"numerics.n_z": 24},
-    # a thinner surface cell lowers the stable thermal step below 0.2 ms: refine both
+    # a thinner surface cell lowers the stable thermal step below 0.4 ms: refine both
     "dz0": {"numerics.dz0": 5e-6, "numerics.n_z": 20, "numerics.thermal_every": 10},
 }
 
@@ -112,13 +113,30 @@ def test_default_resolution_is_converged():
     out = td.simulate(rows)
     n = len(CONVERGENCE)
     for start in (0, n):
-        base = out.iloc[start]
         for i, name in enumerate(CONVERGENCE, start=start):
-            fine = out.iloc[i]
-            for metric, rtol in [("peak_temp_c", 0.01), ("peak_surface_temp_c", 0.03)]:
-                rise, rise_fine = base[metric] - 22.0, fine[metric] - 22.0
-                assert abs(rise - rise_fine) <= rtol * rise_fine, (name, metric, rise, rise_fine)
-            assert abs(base["wear_g"] - fine["wear_g"]) <= 0.01 * fine["wear_g"], name
+            _assert_converged(out.iloc[start], out.iloc[i], name)
+
+
+@pytest.mark.slow
+def test_runway_contact_keeps_a_shorter_thermal_step_and_is_converged():
+    """`contact` defaults to 20 sub-steps (its runway conductance is stiff); an explicit value
+    wins; 20 against 5 sub-steps meets the same tolerances."""
+    contact = {"thermal.partition": "contact"}
+    rows = [
+        {**contact, "prespin": p, **r} for p in (0.0, 0.5) for r in ({}, CONVERGENCE["substep"])
+    ]
+    assert td.build_table(rows)["numerics.thermal_every"].tolist() == [20, 5, 20, 5]
+    assert td.build_table([{}])["numerics.thermal_every"].tolist() == [40]
+    out = td.simulate(rows)
+    for base in (0, 2):
+        _assert_converged(out.iloc[base], out.iloc[base + 1], "contact substep")
+
+
+def _assert_converged(base, fine, name):
+    for metric, rtol in [("peak_temp_c", 0.01), ("peak_surface_temp_c", 0.03)]:
+        rise, rise_fine = base[metric] - 22.0, fine[metric] - 22.0
+        assert abs(rise - rise_fine) <= rtol * rise_fine, (name, metric, rise, rise_fine)
+    assert abs(base["wear_g"] - fine["wear_g"]) <= 0.01 * fine["wear_g"], name
 
 
 def test_float32_reported_temperature_and_wear_agree_with_float64():
@@ -173,10 +191,10 @@ def test_history_is_consistent_with_the_metrics(small):
     rows = [{"prespin": 0.0}]
     history = td.simulate_history(rows, every=5, overrides=small)[0]
     metrics = td.simulate(rows, overrides=small).iloc[0]
-    # 600 thermal steps (0.2 ms) recorded every 5, plus the initial state
-    assert history["time_s"].shape == (121,)
-    assert history["temperature_c"].shape == (121, 64, 12)
-    assert history["reported_temp_c"].shape == (121, 64)
+    # 300 thermal steps (0.4 ms) recorded every 5, plus the initial state
+    assert history["time_s"].shape == (61,)
+    assert history["temperature_c"].shape == (61, 64, 12)
+    assert history["reported_temp_c"].shape == (61, 64)
     np.testing.assert_allclose(history["time_s"][-1], 0.12, rtol=1e-9)
     np.testing.assert_allclose(history["friction_energy_j"][-1], metrics["friction_energy_j"])
     np.testing.assert_allclose(history["wear_g"][-1], metrics["wear_g"])

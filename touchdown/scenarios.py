@@ -6,7 +6,8 @@ computation, and a bad one raises :class:`InputError` naming the parameter, the 
 Resolution order for a parameter (later wins): the built-in default (the 747-400 physical
 estimate), the preset, the parameter file, the overrides, the row's own column. Parameters listed
 in :data:`touchdown.params.SURFACE_DERIVED` take the row's surface value unless one of those layers
-sets them.
+sets them; likewise ``numerics.thermal_every`` is :data:`touchdown.params.CONTACT_THERMAL_EVERY`
+for rows with ``thermal.partition = contact`` unless set.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ import pandas as pd
 
 from touchdown import thermal
 from touchdown.params import (
+    CONTACT_THERMAL_EVERY,
     REGISTRY,
     STATIC_NAMES,
     SURFACE_DERIVED,
@@ -226,6 +228,11 @@ def build_table(
         for name in derived:
             own = given[name].to_numpy() if name in given.columns else False
             table[name] = np.where(own, table[name], implied[name])
+    sub_steps = "numerics.thermal_every"
+    if sub_steps not in explicit:
+        own = given[sub_steps].to_numpy() if sub_steps in given.columns else False
+        contact = (table["thermal.partition"] == "contact").to_numpy()
+        table[sub_steps] = np.where(own | ~contact, table[sub_steps], CONTACT_THERMAL_EVERY)
     for name in TRACED_NAMES + STATIC_NAMES:
         column = table[name]
         for i, value in enumerate(column.to_numpy()):
