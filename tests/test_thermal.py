@@ -66,6 +66,24 @@ def test_rolling_wheel_heats_every_column_alike_and_a_skid_only_the_patch():
     np.testing.assert_allclose(float(jnp.sum(still)), 1.0, rtol=1e-12)
 
 
+@pytest.mark.parametrize("n", [8, 17, 256])
+def test_window_mean_and_prefix_sum_against_direct_sums(n):
+    rng = np.random.default_rng(n)
+    values = rng.normal(100.0, 30.0, n)
+    np.testing.assert_allclose(
+        thermal.prefix_sum(jnp.asarray(values)), np.cumsum(values), rtol=1e-13
+    )
+    for half in (0.3, 2.75, 0.5 * n - 0.2, 1.3 * n):  # less than a column to more than a turn
+        direct = []
+        for j in range(n):
+            lo, hi = j + 0.5 - half, j + 0.5 + half
+            ks = np.arange(math.floor(lo), math.ceil(hi))
+            overlap = np.minimum(ks + 1, hi) - np.maximum(ks, lo)
+            direct.append(np.sum(values[ks % n] * overlap) / (hi - lo))
+        window = thermal.circular_window_mean(jnp.asarray(values), jnp.asarray(half))
+        np.testing.assert_allclose(window, direct, rtol=1e-12)
+
+
 def test_partition_options_agree_with_each_other(small):
     e_t = math.sqrt(0.25 * 1125 * 1900)
     e_r = math.sqrt(1.4 * 2300 * 880)

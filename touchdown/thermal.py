@@ -86,6 +86,25 @@ def patch_overlap(rotation, patch_length, radius, n_theta: int):
     return jnp.maximum(overlap, 0.0)
 
 
+#: block length of :func:`prefix_sum`
+PREFIX_BLOCK = 16
+
+
+def prefix_sum(values):
+    """Inclusive cumulative sum of a profile, shape (n,).
+
+    Within blocks of 16 as one product with a triangular matrix (highest precision: no
+    reduced-precision matmul on a GPU), then the block totals' own cumulative sum. XLA's CPU
+    cumsum is a reduce-window that cost 14 % of the whole model (benchmarks/README.md).
+    """
+    n = values.shape[-1]
+    blocks = jnp.pad(values, (0, -n % PREFIX_BLOCK)).reshape(-1, PREFIX_BLOCK)
+    upper = jnp.triu(jnp.ones((PREFIX_BLOCK, PREFIX_BLOCK), values.dtype))
+    within = jnp.matmul(blocks, upper, precision=lax.Precision.HIGHEST)
+    totals = within[:, -1]
+    return (within + (jnp.cumsum(totals) - totals)[:, None]).reshape(-1)[:n]
+
+
 def circular_window_mean(values, half_width):
     """Mean of a piecewise-constant periodic profile over a window centred on each column.
 
@@ -97,7 +116,7 @@ def circular_window_mean(values, half_width):
     shift (a dynamic slice of the doubled profile) plus a fraction: no per-column gather.
     """
     n = values.shape[-1]
-    cumulative = jnp.cumsum(values)  # cumulative[i] = sum of values[0..i]
+    cumulative = prefix_sum(values)  # cumulative[i] = sum of values[0..i]
     total = cumulative[-1]
     column = jnp.arange(n, dtype=jnp.int32)
 
