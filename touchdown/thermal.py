@@ -95,7 +95,7 @@ def prefix_sum(values):
 
     Within blocks of 16 as one product with a triangular matrix (highest precision: no
     reduced-precision matmul on a GPU), then the block totals' own cumulative sum. XLA's CPU
-    cumsum is a reduce-window that cost 14 % of the whole model (benchmarks/README.md).
+    cumsum is a reduce-window that took about 12 % of the whole model (benchmarks/README.md).
     """
     n = values.shape[-1]
     blocks = jnp.pad(values, (0, -n % PREFIX_BLOCK)).reshape(-1, PREFIX_BLOCK)
