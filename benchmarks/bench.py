@@ -35,13 +35,12 @@ from pathlib import Path
 
 import jax
 
+ALL_SECTIONS = "throughput,reference,derivatives,limit,scaling,breakdown,prespin,turbine"
+
 
 def _parse() -> argparse.Namespace:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument(
-        "--only",
-        default="throughput,reference,derivatives,limit,scaling,breakdown,prespin,turbine",
-    )
+    p.add_argument("--only", default=ALL_SECTIONS, help="comma-separated sections to run")
     p.add_argument("--sizes", default="1,64,512,4096", help="batch sizes for throughput")
     p.add_argument("--precisions", default="float32,float64")
     p.add_argument(
@@ -164,9 +163,9 @@ def reference(args) -> dict:
     # the reference covers the rigid wheel: both sides run the physical-estimate preset
     n = args.reference_rows
     table = td.build_table(envelope(n, seed=1), preset="b747-400")
-    start = time.perf_counter()
-    results = [numpy_simulate(table.iloc[i].to_dict()) for i in range(n)]
-    numpy_s = time.perf_counter() - start
+    rows = [table.iloc[i].to_dict() for i in range(n)]
+    results = [numpy_simulate(row) for row in rows]
+    numpy_s = _best(lambda: [numpy_simulate(row) for row in rows], args.repeats)
     jax_rows = td.simulate(envelope(n, seed=1), preset="b747-400", precision="float64")
     worst = 0.0
     for i, r in enumerate(results):
@@ -174,22 +173,22 @@ def reference(args) -> dict:
             a, b = jax_rows[m][i], r[m]
             if np.isfinite(b):
                 worst = max(worst, abs(a - b) / max(abs(b), 1e-12))
-    # JAX at the same precision (float64) in a large batch, as a user would run it
-    compiled, params, _, _ = _prepared(4096, "float64", args.devices, preset="b747-400")
-    jax.block_until_ready(compiled(params))
-    jax_s = _best(lambda: compiled(params), 1)
-    out = {
-        "numpy_rows": n,
-        "numpy_rows_per_s": round(n / numpy_s, 3),
-        "jax_float64_rows_per_s_4096": round(4096 / jax_s, 1),
-        "speed_ratio_float64": round((4096 / jax_s) / (n / numpy_s), 1),
-        "worst_relative_metric_difference": float(f"{worst:.2g}"),
-    }
+    # JAX in a large batch, as a user would run it: at the reference's precision (float64) and
+    # at the package's default (float32)
+    out = {"numpy_rows": n, "numpy_rows_per_s": round(n / numpy_s, 3)}
+    for precision in ("float64", "float32"):
+        compiled, params, _, _ = _prepared(4096, precision, args.devices, preset="b747-400")
+        jax.block_until_ready(compiled(params))
+        rate = 4096 / _best(lambda c=compiled, p=params: c(p), 2)
+        out[f"jax_{precision}_rows_per_s_4096"] = round(rate, 1)
+        # the reference always runs float64 (Python floats): only that ratio is like for like
+        out[f"speed_ratio_jax_{precision}_to_numpy_float64"] = round(rate / (n / numpy_s), 1)
+    out["worst_relative_metric_difference"] = float(f"{worst:.2g}")
     print(json.dumps(out), flush=True)
     return out
 
 
-def _derivative(precision: str, n: int, mode: str) -> dict:
+def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
     table = td.build_table(envelope(n, seed=2))
     kernel = batched_kernel(_config(table))
     params = jax.device_put(
@@ -218,8 +217,11 @@ def _derivative(precision: str, n: int, mode: str) -> dict:
     derived = derived.lower(params).compile()
     jax.block_until_ready(primal(params))
     jax.block_until_ready(derived(params))
-    t_primal = _best(lambda: primal(params), 2)
-    t_derived = _best(lambda: derived(params), 2)
+    # alternated, best of each: a slow spell of the machine then hits both alike
+    t_primal = t_derived = float("inf")
+    for _ in range(repeats):
+        t_primal = min(t_primal, _best(lambda: primal(params), 1))
+        t_derived = min(t_derived, _best(lambda: derived(params), 1))
     return {
         "precision": precision,
         "batch": n,
@@ -238,7 +240,7 @@ def derivatives(args) -> dict:
     64 rows, checkpointed scan), each as a time ratio to the primal of the same batch."""
     out = {}
     for precision, n, mode in (("float32", 512, "jvp"), ("float64", 64, "grad")):
-        out[mode] = _derivative(precision, n, mode)
+        out[mode] = _derivative(precision, n, mode, max(args.repeats, 3))
         print(json.dumps({mode: out[mode]}), flush=True)
     return out
 
@@ -455,11 +457,13 @@ def main() -> None:
     print(json.dumps(results["machine"]), flush=True)
     for name in args.only.split(","):
         results[name] = sections[name](args)
+    # a run of some sections gets its own file, so it never replaces a full run's
+    suffix = "" if args.only == ALL_SECTIONS else "-" + args.only.replace(",", "-")
     path = Path(
         args.out
         or Path(__file__).parent
         / "results"
-        / f"{dt.date.today().isoformat()}-{devices[0].platform}.json"
+        / f"{dt.date.today().isoformat()}-{devices[0].platform}{suffix}.json"
     )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(json.dumps(results, indent=2) + "\n")
