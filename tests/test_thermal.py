@@ -67,7 +67,7 @@ def test_rolling_wheel_heats_every_column_alike_and_a_skid_only_the_patch():
 
 
 @pytest.mark.parametrize("n", [8, 17, 256])
-def test_window_mean_and_prefix_sum_against_direct_sums(n):
+def test_window_mean_prefix_sum_and_max_against_direct_sums(n):
     rng = np.random.default_rng(n)
     values = rng.normal(100.0, 30.0, n)
     np.testing.assert_allclose(
@@ -82,6 +82,9 @@ def test_window_mean_and_prefix_sum_against_direct_sums(n):
             direct.append(np.sum(values[ks % n] * overlap) / (hi - lo))
         window = thermal.circular_window_mean(jnp.asarray(values), jnp.asarray(half))
         np.testing.assert_allclose(window, direct, rtol=1e-12)
+    assert float(thermal.column_max(jnp.asarray(values))) == values.max()
+    values[n // 3] = np.nan
+    assert np.isnan(float(thermal.column_max(jnp.asarray(values))))
 
 
 def test_partition_options_agree_with_each_other(small):

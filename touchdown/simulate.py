@@ -270,7 +270,7 @@ def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
     column_area = arc * strip
     surface = thermal.surface_face_temperature(temperature, heat_input - convection, cells, params)
     reported = thermal.reported_temperature(temperature, cells, params, arc)
-    hottest = jnp.max(reported)
+    hottest = thermal.column_max(reported)
     t_now = m["step"].astype(rotation.dtype) * config.dt
 
     wear_step = wear.wear_mass(m["slip_work"], h["hot_temp"], params)
@@ -282,7 +282,7 @@ def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
     heat = {
         "peak_temp": jnp.maximum(h["peak_temp"], hottest),
         "time_of_peak_temp": jnp.where(hottest > h["peak_temp"], t_now, h["time_of_peak_temp"]),
-        "peak_surface_temp": jnp.maximum(h["peak_surface_temp"], jnp.max(surface)),
+        "peak_surface_temp": jnp.maximum(h["peak_surface_temp"], thermal.column_max(surface)),
         "smooth_peak_max": lse_max,
         "smooth_peak_sum": lse_sum,
         "hot_temp": hottest,

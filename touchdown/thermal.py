@@ -86,6 +86,19 @@ def patch_overlap(rotation, patch_length, radius, n_theta: int):
     return jnp.maximum(overlap, 0.0)
 
 
+def column_max(values):
+    """Largest value of a profile, shape (n,) -> scalar; NaN if any value is NaN (as jnp.max).
+
+    A tree of elementwise maxima: XLA's CPU max-reduction (a NaN-propagating compare and select
+    per element) ran about 5x slower than a sum over the same columns (benchmarks/README.md).
+    """
+    while values.shape[-1] > 1:
+        half = values.shape[-1] // 2
+        pairs = jnp.maximum(values[:half], values[half : 2 * half])
+        values = jnp.concatenate([pairs, values[2 * half :]])
+    return values[0]
+
+
 #: block length of :func:`prefix_sum`
 PREFIX_BLOCK = 16
 
@@ -228,5 +241,7 @@ def column_weights(rotation, patch_length, params: Params, n_theta: int):
     """Share of the patch heat each column takes, o_j / L (sums to 1), and o_j / (R dtheta)."""
     radius = params.tyre.radius
     arc = 2.0 * jnp.pi * radius / n_theta
-    overlap = patch_overlap(rotation, patch_length, radius, n_theta)
+    # materialised once: XLA otherwise recomputes it (a remainder and four selects per column)
+    # inside each of its three consumers
+    overlap = lax.optimization_barrier(patch_overlap(rotation, patch_length, radius, n_theta))
     return safe_divide(overlap, jnp.sum(overlap)), overlap / arc, arc
