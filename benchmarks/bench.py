@@ -296,19 +296,23 @@ def limit(args) -> dict:
     source = jax.numpy.full((n_rows, config.n_theta), 1e5, jax.numpy.float32)
     steps = 1000
 
-    def one(t, p, s):
+    def one(state, p, s):
+        # the running maximum keeps the reported temperature live, as the peak does in the model
+        # (writing it into the field instead costs a scatter per step: 17 % slower)
+        t, peak = state
         new, heat, _ = thermal.stencil_step(t, s, 0 * s, 1 + 0 * s, cells, p, config.dt_thermal)
         reported = thermal.reported_temperature(new, cells, p, 2 * np.pi * 0.6223 / config.n_theta)
-        return new.at[0, 0].add(1e-9 * reported[0])
+        return new, jax.numpy.maximum(peak, thermal.column_max(reported))
 
-    field, params, source = (
-        jax.device_put(a, _row_sharding(used)) for a in (field, params, source)
+    peak = jax.numpy.zeros((n_rows,), jax.numpy.float32)
+    field, peak, params, source = (
+        jax.device_put(a, _row_sharding(used)) for a in (field, peak, params, source)
     )
     loop = jax.jit(
-        lambda t, p, s: jax.lax.fori_loop(0, steps, lambda _, x: jax.vmap(one)(x, p, s), t)
+        lambda t, m, p, s: jax.lax.fori_loop(0, steps, lambda _, x: jax.vmap(one)(x, p, s), (t, m))
     )
-    jax.block_until_ready(loop(field, params, source))
-    stencil_s = _best(lambda: loop(field, params, source), 3)
+    jax.block_until_ready(loop(field, peak, params, source))
+    stencil_s = _best(lambda: loop(field, peak, params, source), 3)
     stencil_rate = steps * field.size / stencil_s
     itemsize = 4
     # per cell and step, as implemented: 2 (face flux) + 1 (net) + 3 (scale, add) flops for the
