@@ -83,6 +83,11 @@ def test_window_mean_prefix_sum_and_max_against_direct_sums(n):
         window = thermal.circular_window_mean(jnp.asarray(values), jnp.asarray(half))
         np.testing.assert_allclose(window, direct, rtol=1e-12)
     assert float(thermal.column_max(jnp.asarray(values))) == values.max()
+    # its derivative is jnp.max's, ties included (the mean tangent over the maxima)
+    tangent = jnp.asarray(rng.normal(size=n))
+    for profile in (jnp.asarray(values), jnp.ones(n)):
+        got = jax.jvp(thermal.column_max, (profile,), (tangent,))[1]
+        np.testing.assert_allclose(got, jax.jvp(jnp.max, (profile,), (tangent,))[1], rtol=1e-14)
     values[n // 3] = np.nan
     assert np.isnan(float(thermal.column_max(jnp.asarray(values))))
 

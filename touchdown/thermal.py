@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
@@ -86,17 +87,28 @@ def patch_overlap(rotation, patch_length, radius, n_theta: int):
     return jnp.maximum(overlap, 0.0)
 
 
+@jax.custom_jvp
 def column_max(values):
     """Largest value of a profile, shape (n,) -> scalar; NaN if any value is NaN (as jnp.max).
 
     A tree of elementwise maxima: XLA's CPU max-reduction (a NaN-propagating compare and select
     per element) ran about 5x slower than a sum over the same columns (benchmarks/README.md).
+    The derivative is jnp.max's (the mean tangent over the columns at the maximum), not the
+    tree's, whose levels of selects cost more than the primal saved.
     """
     while values.shape[-1] > 1:
         half = values.shape[-1] // 2
         pairs = jnp.maximum(values[:half], values[half : 2 * half])
         values = jnp.concatenate([pairs, values[2 * half :]])
     return values[0]
+
+
+@column_max.defjvp
+def _column_max_jvp(primals, tangents):
+    (values,), (d_values,) = primals, tangents
+    peak = column_max(values)
+    at_peak = values == peak
+    return peak, jnp.sum(jnp.where(at_peak, d_values, 0.0)) / jnp.sum(at_peak, dtype=values.dtype)
 
 
 #: block length of :func:`prefix_sum`
