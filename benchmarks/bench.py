@@ -284,7 +284,7 @@ def limit(args) -> dict:
     flops = 2 * chains * depth * repeats * y.size / fma_s
 
     # the stencil alone (update + reported temperature), 64 rows per device as in the model's
-    # sub-batches, 1000 steps
+    # sub-batches, 1000 steps, two per loop iteration as in the model
     n_rows = 64 * len(used)
     table = td.build_table(envelope(n_rows))
     config = _config(table)
@@ -297,19 +297,26 @@ def limit(args) -> dict:
     steps = 1000
 
     def one(state, p, s):
-        # the running maximum keeps the reported temperature live, as the peak does in the model
-        # (writing it into the field instead costs a scatter per step: 17 % slower)
-        t, peak = state
-        new, heat, _ = thermal.stencil_step(t, s, 0 * s, 1 + 0 * s, cells, p, config.dt_thermal)
+        # what the model keeps of a step: the reported temperature's running maximum (the peak)
+        # and the surface heat flows' sums (the energies). Dropped, they let XLA fuse the
+        # convection into the update, which then recomputes the surface row for every cell
+        # (2.2x slower); writing the reported temperature into the field costs a scatter a step
+        t, peak, energy = state
+        new, heat, convection = thermal.stencil_step(
+            t, s, 0 * s, 1 + 0 * s, cells, p, config.dt_thermal
+        )
         reported = thermal.reported_temperature(new, cells, p, 2 * np.pi * 0.6223 / config.n_theta)
-        return new, jax.numpy.maximum(peak, thermal.column_max(reported))
+        peak = jax.numpy.maximum(peak, thermal.column_max(reported))
+        return new, peak, energy + jax.numpy.sum(heat - convection)
 
     peak = jax.numpy.zeros((n_rows,), jax.numpy.float32)
     field, peak, params, source = (
         jax.device_put(a, _row_sharding(used)) for a in (field, peak, params, source)
     )
     loop = jax.jit(
-        lambda t, m, p, s: jax.lax.fori_loop(0, steps, lambda _, x: jax.vmap(one)(x, p, s), (t, m))
+        lambda t, m, p, s: jax.lax.fori_loop(
+            0, steps, lambda _, x: jax.vmap(one)(x, p, s), (t, m, m), unroll=2
+        )
     )
     jax.block_until_ready(loop(field, peak, params, source))
     stencil_s = _best(lambda: loop(field, peak, params, source), 3)
