@@ -157,6 +157,7 @@ def throughput(args) -> list[dict]:
 
 
 def reference(args) -> dict:
+    """The NumPy reference and the package on the same rows, each precision on both sides."""
     sys.path.insert(0, str(Path(__file__).parent))
     from numpy_reference import simulate as numpy_simulate
 
@@ -164,26 +165,32 @@ def reference(args) -> dict:
     n = args.reference_rows
     table = td.build_table(envelope(n, seed=1), preset="b747-400")
     rows = [table.iloc[i].to_dict() for i in range(n)]
-    results = [numpy_simulate(row) for row in rows]
-    numpy_s = _best(lambda: [numpy_simulate(row) for row in rows], args.repeats)
-    jax_rows = td.simulate(envelope(n, seed=1), preset="b747-400", precision="float64")
-    worst = 0.0
-    for i, r in enumerate(results):
-        for m in td.METRICS:
-            a, b = jax_rows[m][i], r[m]
-            if np.isfinite(b):
-                worst = max(worst, abs(a - b) / max(abs(b), 1e-12))
-    # JAX in a large batch, as a user would run it: at the reference's precision (float64) and
-    # at the package's default (float32)
-    out = {"numpy_rows": n, "numpy_rows_per_s": round(n / numpy_s, 3)}
+    out = {"numpy_rows": n}
+    numpy_rate = {}
     for precision in ("float64", "float32"):
+        results = [numpy_simulate(row, precision) for row in rows]
+        numpy_s = _best(lambda p=precision: [numpy_simulate(row, p) for row in rows], args.repeats)
+        numpy_rate[precision] = n / numpy_s
+        jax_rows = td.simulate(envelope(n, seed=1), preset="b747-400", precision=precision)
+        worst = 0.0
+        for i, r in enumerate(results):
+            for m in td.METRICS:
+                a, b = jax_rows[m][i], float(r[m])
+                if np.isfinite(b):
+                    # relative, but slips near zero cancel (|v - r omega| / v): floor at 1e-6
+                    worst = max(worst, abs(a - b) / max(abs(b), 1e-6))
+        # JAX in a large batch, as a user would run it
         compiled, params, _, _ = _prepared(4096, precision, args.devices, preset="b747-400")
         jax.block_until_ready(compiled(params))
         rate = 4096 / _best(lambda c=compiled, p=params: c(p), 2)
+        out[f"numpy_{precision}_rows_per_s"] = round(numpy_rate[precision], 3)
         out[f"jax_{precision}_rows_per_s_4096"] = round(rate, 1)
-        # the reference always runs float64 (Python floats): only that ratio is like for like
-        out[f"speed_ratio_jax_{precision}_to_numpy_float64"] = round(rate / (n / numpy_s), 1)
-    out["worst_relative_metric_difference"] = float(f"{worst:.2g}")
+        out[f"speed_ratio_{precision}"] = round(rate / numpy_rate[precision], 1)
+        out[f"worst_relative_metric_difference_{precision}"] = float(f"{worst:.2g}")
+    # the package's default precision against the reference's fastest (Python-float) mode
+    out["speed_ratio_jax_float32_to_numpy_float64"] = round(
+        out["jax_float32_rows_per_s_4096"] / numpy_rate["float64"], 1
+    )
     print(json.dumps(out), flush=True)
     return out
 

@@ -6,6 +6,11 @@ temperature window, Archard wear), sharing no code with the package: it imports 
 ``touchdown``. It works the way a user without JAX would: one scenario at a time, a Python loop
 over time steps with scalar mechanics, NumPy arrays for the tread grid.
 
+Precision: ``float64`` (default) computes the scalars as Python floats, the fastest scalars
+Python has; ``float32`` computes every quantity in float32 as the package's float32 run does:
+NumPy float32 scalars for the mechanics (Python has no float32 scalar) and float32 arrays for the
+grid.
+
 Input: a mapping of every dotted parameter name to its value for one row (e.g. a row of
 ``touchdown.build_table(...)``: only the input resolution is shared, not the model). Output: the
 section-10 metrics under the package's names.
@@ -46,30 +51,30 @@ def graded_cells(n_z: int, depth: float, dz0: float) -> np.ndarray:
     return cells * depth / cells.sum()
 
 
-def _friction(vs, p, model):
-    """(F_x / F_R, its derivative in the slip speed, clipped at 0)."""
+def _friction(vs, p, model, fm):
+    """(F_x / F_R, its derivative in the slip speed, clipped at 0); ``fm``: math or numpy."""
     eps, v = p["friction.slip_speed_scale"], p["speed"]
-    th = math.tanh(vs / eps)
+    th = fm.tanh(vs / eps)
     dth = (1.0 - th * th) / eps
     if model == "constant":
         mu, dmu = p["mu"], 0.0
     else:
         c1, c2, c3, c4 = (p[f"friction.c{i}"] for i in range(1, 5))
         lam = abs(vs) / v
-        damp = math.exp(-c4 * lam * v)
-        base = c1 * (1.0 - math.exp(-c2 * lam)) - c3 * lam
-        dmu_dlam = (c1 * c2 * math.exp(-c2 * lam) - c3) * damp - base * c4 * v * damp
+        damp = fm.exp(-c4 * lam * v)
+        base = c1 * (1.0 - fm.exp(-c2 * lam)) - c3 * lam
+        dmu_dlam = (c1 * c2 * fm.exp(-c2 * lam) - c3) * damp - base * c4 * v * damp
         mu = base * damp
-        sign = 0.0 if vs == 0 else math.copysign(1.0, vs)
+        sign = 0.0 if vs == 0 else fm.copysign(1.0, vs)
         dmu = dmu_dlam * sign / v
     return mu * th, max(dmu * th + mu * dth, 0.0)
 
 
-def _patch(load, p):
+def _patch(load, p, fm=math):
     """Contact area, length of the elliptic footprint (width capped at the tyre width)."""
     area = max(load, 0.0) / p["inflation_pressure"]
     ratio = p["tyre.footprint_ratio"]
-    width = math.sqrt(4.0 * area / (math.pi * ratio)) if area > 0 else 0.0
+    width = fm.sqrt(4.0 * area / (math.pi * ratio)) if area > 0 else 0.0
     if width > p["tyre.width"]:
         return area, 4.0 * area / (math.pi * p["tyre.width"]), p["tyre.width"]
     return area, ratio * width, width
@@ -89,18 +94,19 @@ def _shore_hardness_pa(temp, p):
 def _window_mean(values, half):
     """Mean of the periodic step profile ``values`` over [j + 1/2 - half, j + 1/2 + half]."""
     n = values.size
-    cum = np.concatenate([[0.0], np.cumsum(values)])
+    cum = np.concatenate([np.zeros(1, values.dtype), np.cumsum(values)])
 
     def integral(x):  # integral of the profile from 0 to x (x may wrap several turns)
         turns, rest = np.divmod(x, n)
-        cell = np.floor(rest).astype(int)
-        return turns * cum[-1] + cum[cell] + (rest - cell) * values[cell]
+        whole = np.floor(rest)
+        cell = whole.astype(int)
+        return turns * cum[-1] + cum[cell] + (rest - whole) * values[cell]
 
-    centre = np.arange(n) + 0.5
+    centre = np.arange(n, dtype=values.dtype) + 0.5
     return (integral(centre + half) - integral(centre - half)) / (2.0 * half)
 
 
-def simulate(p: dict) -> dict:
+def simulate(p: dict, precision: str = "float64") -> dict:
     """One touchdown from first contact to ``numerics.t_end``; the metrics as a dict."""
     for option, default in (
         ("tyre.wheel_model", "rigid"),
@@ -110,6 +116,13 @@ def simulate(p: dict) -> dict:
     ):
         if p.get(option, default) != default:
             raise NotImplementedError(f"the NumPy reference covers {option} = {default} only")
+    if precision not in ("float64", "float32"):
+        raise ValueError(f"precision = {precision!r} is not allowed: float64 or float32")
+    dtype = np.dtype(precision)
+    fm = math  # the scalar functions: math for Python floats, numpy for float32 scalars
+    if precision == "float32":  # every input value a float32 scalar, as the package casts them
+        fm = np
+        p = {k: np.float32(v) if isinstance(v, float) else v for k, v in p.items()}
     dt, every = p["numerics.dt"], int(p["numerics.thermal_every"])
     n_theta, n_z = int(p["numerics.n_theta"]), int(p["numerics.n_z"])
     n_thermal = round(p["numerics.t_end"] / (dt * every))
@@ -125,22 +138,23 @@ def simulate(p: dict) -> dict:
     sharp_slip, sharp_peak = p["numerics.slip_sharpness"], p["numerics.peak_sharpness"]
 
     kr, rho, cp = (p[f"thermal.tread_{q}"] for q in ("conductivity", "density", "specific_heat"))
-    cells = graded_cells(n_z, p["numerics.depth"], p["numerics.dz0"])
+    # the grid is computed in float64 and then rounded, as the package does
+    cells = graded_cells(n_z, float(p["numerics.depth"]), float(p["numerics.dz0"])).astype(dtype)
     cap = rho * cp * cells  # heat capacity per unit area [J/(m^2 K)]
     link = kr / (0.5 * (cells[:-1] + cells[1:]))
-    tops = np.concatenate([[0.0], np.cumsum(cells)[:-1]])
+    tops = np.concatenate([np.zeros(1, dtype), np.cumsum(cells)[:-1]])
     weights = np.clip(p["thermal.report_depth"] - tops, 0.0, cells) / p["thermal.report_depth"]
     arc = 2.0 * math.pi * big_r / n_theta
     circumference = 2.0 * math.pi * big_r
     strip = p["thermal.band_width"]
     if strip <= 0:
-        strip = _patch((m * (1.0 - p["gear.lift_fraction"]) + mw) * G, p)[2]
-    e_runway = math.sqrt(
+        strip = _patch((m * (1.0 - p["gear.lift_fraction"]) + mw) * G, p, fm)[2]
+    e_runway = fm.sqrt(
         p["thermal.runway_conductivity"]
         * p["thermal.runway_density"]
         * p["thermal.runway_specific_heat"]
     )
-    e_tread = math.sqrt(kr * rho * cp)
+    e_tread = fm.sqrt(kr * rho * cp)
 
     def radius(deflection):
         return big_r if rigid else big_r - max(deflection, 0.0) / 3.0
@@ -154,7 +168,8 @@ def simulate(p: dict) -> dict:
     phi = 0.0
     slip = abs(v - big_r * omega) / v
     t0 = p["t_tread0"]
-    field = np.full((n_z, n_theta), t0)
+    field = np.full((n_z, n_theta), t0, dtype)
+    columns = np.arange(n_theta, dtype=dtype)
     out = dict(
         peak_load_n=0.0, time_of_peak_load_s=0.0, max_omega_rad_s=omega, min_omega_rad_s=omega,
         max_slip=slip, full_skid_time_s=0.0 if slip < FULL_SKID else math.nan, skid_time_s=0.0,
@@ -175,24 +190,24 @@ def simulate(p: dict) -> dict:
             vd += dt * (G + (strut - load) / mw)
             y += dt * vy
             d += dt * vd
-            f, df = _friction(v - r_e * omega, p, friction_model)
+            f, df = _friction(v - r_e * omega, p, friction_model, fm)
             d_omega = dt * (load * f * r_e + torque) / (inertia + dt * load * r_e * r_e * df)
             force = load * (f - df * r_e * d_omega)
             omega_mid = omega + 0.5 * d_omega
             omega += d_omega
             vs_mid = v - r_e * omega_mid
-            area, length, _ = _patch(load, p)
+            area, length, _ = _patch(load, p, fm)
             new_slip = abs(v - radius(d) * omega) / v
             if load > out["peak_load_n"]:
                 out["peak_load_n"], out["time_of_peak_load_s"] = load, time
             out["max_omega_rad_s"] = max(out["max_omega_rad_s"], omega)
             out["min_omega_rad_s"] = min(out["min_omega_rad_s"], omega)
             out["max_slip"] = max(out["max_slip"], new_slip)
-            if math.isnan(out["full_skid_time_s"]) and slip >= FULL_SKID > new_slip:
+            if fm.isnan(out["full_skid_time_s"]) and slip >= FULL_SKID > new_slip:
                 out["full_skid_time_s"] = _crossing(time, dt, slip, new_slip, FULL_SKID)
             if slip >= SETTLED > new_slip:
                 out["skid_time_s"] = _crossing(time, dt, slip, new_slip, SETTLED)
-            out["smooth_skid_time_s"] += dt / (1.0 + math.exp(-(new_slip - SETTLED) / sharp_slip))
+            out["smooth_skid_time_s"] += dt / (1.0 + fm.exp(-(new_slip - SETTLED) / sharp_slip))
             out["slip_distance_m"] += dt * abs(vs_mid)
             out["friction_energy_j"] += dt * force * vs_mid
             out["bounced"] |= d <= 0
@@ -209,19 +224,19 @@ def simulate(p: dict) -> dict:
         area, length, rotation = area_dt / dt_th, length_dt / dt_th, rotation_dt / dt_th
         flux = heat / dt_th / area if area != 0 else 0.0
         half = 0.5 * min(length, 0.5 * circumference)
-        start = (big_r * rotation + 0.5 * circumference) % circumference + arc * np.arange(n_theta)
+        start = (big_r * rotation + 0.5 * circumference) % circumference + arc * columns
         start = np.where(start >= circumference, start - circumference, start)
         start -= 0.5 * circumference
         overlap = np.maximum(np.minimum(start + arc, half) - np.maximum(start, -half), 0.0)
         total = overlap.sum()
-        share = overlap / total if total != 0 else np.zeros(n_theta)
+        share = overlap / total if total != 0 else np.zeros(n_theta, dtype)
         under = area * share / (arc * strip)  # share of each column's strip under the patch
         if partition == "fixed":
-            source, uptake = under * p["thermal.eta"] * flux, np.zeros(n_theta)
+            source, uptake = under * p["thermal.eta"] * flux, np.zeros(n_theta, dtype)
         elif partition == "effusivity":
-            source, uptake = under * flux * e_tread / (e_tread + e_runway), np.zeros(n_theta)
+            source, uptake = under * flux * e_tread / (e_tread + e_runway), np.zeros(n_theta, dtype)
         else:
-            resistance = math.sqrt(max(length / v, 0.0)) / (0.5 * math.sqrt(math.pi) * e_runway)
+            resistance = fm.sqrt(max(length / v, 0.0)) / (0.5 * math.sqrt(math.pi) * e_runway)
             conductance = 1.0 / (resistance + cells[0] / (2.0 * kr))
             source = under * conductance * (flux * resistance + p["t_runway"])
             uptake = under * conductance
@@ -240,7 +255,7 @@ def simulate(p: dict) -> dict:
         worn = rho * p["wear.archard_k"] * slip_work / _shore_hardness_pa(hot, p)
         new_max = max(lse_max, hottest)
         lse_sum = (
-            lse_sum * math.exp((lse_max - new_max) / sharp_peak)
+            lse_sum * fm.exp((lse_max - new_max) / sharp_peak)
             + np.exp((reported - new_max) / sharp_peak).sum()
         )
         lse_max = new_max
@@ -261,13 +276,13 @@ def simulate(p: dict) -> dict:
         out["skid_time_s"] = math.nan
     out["full_skid_distance_m"] = v * out["full_skid_time_s"]
     out["skid_distance_m"] = v * out["skid_time_s"]
-    out["smooth_peak_temp_c"] = lse_max + sharp_peak * math.log(lse_sum)
+    out["smooth_peak_temp_c"] = lse_max + sharp_peak * fm.log(lse_sum)
     out["final_omega_rad_s"], out["final_slip"] = omega, slip
     out["tread_heat_stored_j"] = arc * strip * float(((field - t0) * cap[:, None]).sum())
     # one rigid wheel: the tread ring is the rim
     out["max_omega_ring_rad_s"] = out["max_omega_rad_s"]
     out["min_omega_ring_rad_s"] = out["min_omega_rad_s"]
     out["max_slip_ring"] = out["max_slip"]
-    finite = math.isfinite(omega) and bool(np.isfinite(field).all())
+    finite = bool(np.isfinite(omega)) and bool(np.isfinite(field).all())
     out["status"] = ("ok" if settled else "not_settled") if finite else "nan"
     return out

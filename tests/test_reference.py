@@ -38,3 +38,24 @@ def test_package_agrees_with_the_numpy_reference(row, small):
         # identical numerics in float64: only round-off differs (observed <= 1e-12 relative over
         # 6000 steps); 1e-9 leaves room for other BLAS/CPU orderings
         np.testing.assert_allclose(model[metric], expected, rtol=1e-9, atol=1e-9, err_msg=metric)
+
+
+@pytest.mark.parametrize("row", ROWS, ids=lambda r: ",".join(f"{k}={v}" for k, v in r.items()))
+def test_float32_package_agrees_with_the_float32_reference(row, small):
+    """The benchmark's like-for-like float32 comparison runs the same physics: every metric agrees
+    to float32 round-off."""
+    model = td.simulate([row], overrides=small, precision="float32").iloc[0]
+    resolved = td.build_table([row], overrides=small).iloc[0].to_dict()
+    ref = reference(resolved, precision="float32")
+    # no silent promotion on the reference's side either (a float64 window would pass the tolerance)
+    assert all(ref[m].dtype == np.float32 for m in ("peak_temp_c", "wear_g", "smooth_peak_temp_c"))
+    assert model["status"] == ref["status"]
+    for metric in td.METRICS + td.EXTRA_METRICS:
+        expected = float(ref[metric])
+        if math.isnan(expected):
+            assert math.isnan(model[metric]), metric
+            continue
+        # float32 round-off over thousands of steps, summed in different orders: observed
+        # <= 2.1e-5 relative; the slips near zero cancel (|v - r omega| / v resolves 1e-7 at
+        # 75 m/s), observed <= 1.4e-7 absolute
+        np.testing.assert_allclose(model[metric], expected, rtol=1e-4, atol=1e-6, err_msg=metric)
