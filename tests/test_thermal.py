@@ -11,6 +11,7 @@ from jax import lax
 
 import touchdown as td
 from touchdown import thermal
+from touchdown.simulate import block_length
 
 
 def test_heat_is_conserved_and_matches_the_mechanics(small):
@@ -204,6 +205,16 @@ def test_reverse_mode_over_64_rows_fits_in_two_gigabytes():
     memory = compiled.memory_analysis()
     total = memory.temp_size_in_bytes + memory.argument_size_in_bytes + memory.output_size_in_bytes
     assert total < 2 * 1024**3, total
+
+
+@pytest.mark.parametrize(("n_steps", "expected"), [(500, 20), (750, 30), (1000, 40), (7, 1)])
+def test_checkpoint_blocks_store_the_fewest_carries_and_pair_up(n_steps, expected):
+    """Blocks of d steps store n / d + d carries in reverse mode; among the divisors that store
+    the fewest, an even d runs the pairs of steps without an odd one left over."""
+    fewest = min(n_steps // d + d for d in range(1, n_steps + 1) if n_steps % d == 0)
+    got = block_length(n_steps)
+    assert n_steps % got == 0 and n_steps // got + got == fewest
+    assert got == expected  # 750: 25 and 30 store 55 carries each; 30 is even
 
 
 def test_unstable_thermal_step_is_refused_with_the_largest_stable_value():

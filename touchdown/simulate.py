@@ -8,7 +8,6 @@ single scenario; batching is one ``vmap`` in :mod:`touchdown.batch`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -329,12 +328,11 @@ def _record(state: State, params: Params, config: Config, cells):
 
 
 def block_length(n_steps: int) -> int:
-    """Largest divisor of ``n_steps`` not above sqrt(n_steps): blocks for checkpointing."""
-    best = 1
-    for d in range(1, math.isqrt(n_steps) + 1):
-        if n_steps % d == 0:
-            best = d
-    return best
+    """Thermal steps per checkpointed block: the divisor d of ``n_steps`` that stores the fewest
+    carries in reverse mode (n_steps / d blocks plus d steps of one block), an even one where
+    that costs nothing (the loop runs the steps in pairs: an odd block leaves one step over)."""
+    divisors = [d for d in range(1, n_steps + 1) if n_steps % d == 0]
+    return min(divisors, key=lambda d: (n_steps // d + d, d % 2))
 
 
 def simulate_scenario(params: Params, config: Config, history_every: int | None = None):
