@@ -107,7 +107,8 @@ def _window_mean(values, half):
 
 
 def simulate(p: dict, precision: str = "float64") -> dict:
-    """One touchdown from first contact to ``numerics.t_end``; the metrics as a dict."""
+    """One touchdown from first contact to ``numerics.t_end``; the metrics as a dict, computed in
+    ``precision`` (``float64`` or ``float32``, see the module docstring)."""
     for option, default in (
         ("tyre.wheel_model", "rigid"),
         ("gear.strut_model", "linear"),

@@ -363,7 +363,8 @@ def simulate_scenario(params: Params, config: Config, history_every: int | None 
     def block(s):
         # two steps per loop iteration: the first writes a fresh buffer and the second writes
         # back into the carry's, so XLA drops the copy of the new field into the carry that one
-        # step per iteration needs (the stencil cannot update in place)
+        # step per iteration needs (the stencil cannot update in place). Primal and jvp gain;
+        # a reverse pass gets 1.6x slower (benchmarks/README.md, Derivatives)
         return lax.fori_loop(0, per_block, lambda _, x: step(x), s, unroll=2)
 
     def body(s, _):
