@@ -6,7 +6,8 @@
 Sections (``--only``): ``throughput`` (full simulations vs batch size, float32 and float64,
 compile apart from run, best of repeats, peak memory), ``reference`` (the independent NumPy
 implementation on the same rows at identical numerics), ``derivatives`` (forward-mode jvp in the
-pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal), ``limit`` (memory
+pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal), ``jvp_split``
+(the jvp's mechanics and field parts, at two sub-batch sizes), ``limit`` (memory
 bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling`` (one vs all
 local devices), ``breakdown`` (the same rows on a tiny and on larger grids: mechanics against
 field), ``prespin`` (the minimum-pre-spin solver), ``turbine`` (approach spin-ups and
@@ -35,7 +36,7 @@ from pathlib import Path
 
 import jax
 
-ALL_SECTIONS = "throughput,reference,derivatives,limit,scaling,breakdown,prespin,turbine"
+ALL_SECTIONS = "throughput,reference,derivatives,jvp_split,limit,scaling,breakdown,prespin,turbine"
 
 
 def _parse() -> argparse.Namespace:
@@ -61,7 +62,13 @@ if ARGS is not None:
 import numpy as np  # noqa: E402
 
 import touchdown as td  # noqa: E402
-from touchdown.batch import _row_sharding, batched_kernel, local_devices, params_batch  # noqa: E402
+from touchdown.batch import (  # noqa: E402
+    CPU_SUB_BATCH,
+    _row_sharding,
+    batched_kernel,
+    local_devices,
+    params_batch,
+)
 from touchdown.params import STATIC_NAMES, config_from_flat  # noqa: E402
 
 
@@ -195,9 +202,11 @@ def reference(args) -> dict:
     return out
 
 
-def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
-    table = td.build_table(envelope(n, seed=2))
-    kernel = batched_kernel(_config(table))
+def _compiled_derivative(precision: str, n: int, mode: str, overrides=None, sub_batch: int = -1):
+    """(compiled primal, compiled derivative, their argument) of the peak temperature of n
+    envelope rows: ``mode`` "jvp" (in the pre-spin) or "grad" (of the sum, in every parameter)."""
+    table = td.build_table(envelope(n, seed=2), overrides=overrides)
+    kernel = batched_kernel(_config(table), sub_batch=sub_batch)
     params = jax.device_put(
         params_batch(table, jnp_dtype(precision)), _row_sharding(local_devices())
     )
@@ -224,18 +233,31 @@ def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
     derived = derived.lower(params).compile()
     jax.block_until_ready(primal(params))
     jax.block_until_ready(derived(params))
-    # alternated, best of each: a slow spell of the machine then hits both alike
-    t_primal = t_derived = float("inf")
+    return primal, derived, params
+
+
+def _best_alternated(functions: dict, repeats: int) -> dict:
+    """Best time of each zero-argument function, all run in turn ``repeats`` times: a slow spell
+    of the (shared) machine then hits every one alike."""
+    best = dict.fromkeys(functions, float("inf"))
     for _ in range(repeats):
-        t_primal = min(t_primal, _best(lambda: primal(params), 1))
-        t_derived = min(t_derived, _best(lambda: derived(params), 1))
+        for name, fn in functions.items():
+            best[name] = min(best[name], _best(fn, 1))
+    return best
+
+
+def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
+    primal, derived, params = _compiled_derivative(precision, n, mode)
+    t = _best_alternated(
+        {"primal": lambda: primal(params), "derived": lambda: derived(params)}, repeats
+    )
     return {
         "precision": precision,
         "batch": n,
         "wrt": "prespin (one tangent)" if mode == "jvp" else "every traced parameter",
-        "primal_s": round(t_primal, 3),
-        "derivative_s": round(t_derived, 3),
-        "ratio": round(t_derived / t_primal, 2),
+        "primal_s": round(t["primal"], 3),
+        "derivative_s": round(t["derived"], 3),
+        "ratio": round(t["derived"] / t["primal"], 2),
         "primal_temp_mb": _memory(primal).get("temp_mb"),
         "derivative_temp_mb": _memory(derived).get("temp_mb"),
     }
@@ -250,6 +272,38 @@ def derivatives(args) -> dict:
         out[mode] = _derivative(precision, n, mode, max(args.repeats, 3))
         print(json.dumps({mode: out[mode]}), flush=True)
     return out
+
+
+def jvp_split(args) -> list[dict]:
+    """Where the jvp's time goes: primal and jvp of the same 512 float32 rows on the default grid
+    and on the tiny grid of :data:`BREAKDOWN_GRIDS` (the mechanics alone), with each device's
+    sub-batches of 64 and of 32 rows (at 32 the field and its tangent fit the L2 together); the
+    field's part is the difference of the two grids. The eight runs alternate, best of >= 5."""
+    grids = {"whole": "default 256 x 16", "mechanics": "tiny 8 x 2 (mechanics)"}
+    sub_batches = (CPU_SUB_BATCH, CPU_SUB_BATCH // 2)
+    runs = {}
+    for sub_batch in sub_batches:
+        for part, grid in grids.items():
+            primal, jvp, params = _compiled_derivative(
+                "float32", 512, "jvp", BREAKDOWN_GRIDS[grid], sub_batch
+            )
+            runs[sub_batch, part, "primal"] = lambda f=primal, p=params: f(p)
+            runs[sub_batch, part, "jvp"] = lambda f=jvp, p=params: f(p)
+    t = _best_alternated(runs, max(args.repeats, 5))
+    rows = []
+    for sub_batch in sub_batches:
+        row = {"sub_batch": sub_batch}
+        for part in grids:
+            row[f"{part}_primal_s"] = round(t[sub_batch, part, "primal"], 3)
+            row[f"{part}_jvp_s"] = round(t[sub_batch, part, "jvp"], 3)
+        for mode in ("primal", "jvp"):
+            field = t[sub_batch, "whole", mode] - t[sub_batch, "mechanics", mode]
+            row[f"field_{mode}_s"] = round(field, 3)
+        for part in (*grids, "field"):
+            row[f"{part}_ratio"] = round(row[f"{part}_jvp_s"] / row[f"{part}_primal_s"], 2)
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    return rows
 
 
 def _bandwidth(devices, megabytes: float = 512, repeats: int = 1) -> float:
@@ -451,6 +505,7 @@ def main() -> None:
         "throughput": throughput,
         "reference": reference,
         "derivatives": derivatives,
+        "jvp_split": jvp_split,
         "limit": limit,
         "scaling": scaling,
         "breakdown": breakdown,
