@@ -528,8 +528,6 @@ def main() -> None:
         "command": " ".join(sys.argv),
     }
     print(json.dumps(results["machine"]), flush=True)
-    for name in args.only.split(","):
-        results[name] = sections[name](args)
     # a run of some sections gets its own file, so it never replaces a full run's
     suffix = "" if args.only == ALL_SECTIONS else "-" + args.only.replace(",", "-")
     path = Path(
@@ -539,8 +537,12 @@ def main() -> None:
         / f"{dt.date.today().isoformat()}-{devices[0].platform}{suffix}.json"
     )
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(json.dumps(results, indent=2) + "\n")
-    print(f"wrote {path}")
+    for name in args.only.split(","):
+        results[name] = sections[name](args)
+        # rewritten after every section: a run cut off (a time cap, a lost machine) keeps the
+        # sections it finished
+        path.write_text(json.dumps(results, indent=2) + "\n")
+        print(f"wrote {path} ({name})", flush=True)
 
 
 if __name__ == "__main__":

@@ -1,13 +1,20 @@
 #!/usr/bin/env bash
-# The same measurements on a GPU machine, in under 5 minutes: install with CUDA wheels, then run
-# every section of bench.py with sizes that fill a GPU. Usage (repository root):
+# The same measurements on a GPU machine, in under 5 minutes. Usage (repository root):
 #   bash benchmarks/gpu.sh            # writes benchmarks/results/<date>-gpu.json
+# Where the JAX already installed sees a GPU (GPU images ship one and may have no network), this
+# checkout runs on the machine's own packages; otherwise the package is installed with JAX's
+# CUDA wheels. bench.py rewrites its file after every section, so a run stopped by the time cap
+# keeps what it finished.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-python3 -m pip install -q ".[test]" "jax[cuda12]" || python3 -m pip install -q ".[test]"
+if python3 -c 'import jax, sys; sys.exit(jax.devices()[0].platform != "gpu")' 2>/dev/null; then
+  export PYTHONPATH="$PWD${PYTHONPATH:+:$PYTHONPATH}"
+else
+  python3 -m pip install -q ".[test]" "jax[cuda12]"
+fi
 python3 - <<'PY'
 import jax
-print("devices:", jax.devices())
+print("jax", jax.__version__, "devices:", jax.devices())
 assert jax.devices()[0].platform == "gpu", "no GPU visible to JAX"
 PY
 timeout 280 python3 benchmarks/bench.py \
