@@ -56,6 +56,9 @@ def _parse() -> argparse.Namespace:
 ARGS = _parse() if __name__ == "__main__" else None
 if ARGS is not None:
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    from touchdown.batch import compile_small_loops_whole
+
+    compile_small_loops_whole()  # as the command line does (an XLA_FLAGS of your own stands)
     jax.config.update("jax_num_cpu_devices", ARGS.devices or cores)
     jax.config.update("jax_enable_x64", True)  # float64 rows need it; float32 rows stay float32
 

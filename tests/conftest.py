@@ -1,10 +1,14 @@
 """Test numerics: float64 available and strict dtype promotion, so that any silent mixing of
 float32 and float64 inside the model fails loudly (the diffrax/equinox conftest habit). Two
-virtual CPU devices, as the command line gives a 2-core machine, so that sharded runs are tested."""
+virtual CPU devices, as the command line gives a 2-core machine, so that sharded runs are tested,
+and XLA:CPU's small-loop size raised as the command line raises it."""
 
 import jax
 import pytest
 
+from touchdown.batch import compile_small_loops_whole
+
+compile_small_loops_whole()
 jax.config.update("jax_num_cpu_devices", 2)
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")

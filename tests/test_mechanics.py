@@ -1,5 +1,7 @@
 """Gear dynamics, wheel spin-up and friction (MODEL.md sections 4-7)."""
 
+import os
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -169,6 +171,34 @@ def test_two_devices_give_the_numbers_of_one(small):
     pieces = td.batched_kernel(config, sub_batch=2)(params)[0]
     for name in td.METRICS:
         np.testing.assert_allclose(whole[name], pieces[name], rtol=1e-12, atol=1e-12)
+
+
+def test_the_small_loop_option_joins_xla_flags_once_and_a_users_own_options_stand():
+    environ = {"XLA_FLAGS": "--xla_dump_to=/tmp/x"}
+    assert td.batch.compile_small_loops_whole(environ)
+    assert environ["XLA_FLAGS"] == (
+        "--xla_dump_to=/tmp/x --xla_backend_extra_options="
+        f"xla_cpu_small_while_loop_byte_threshold={td.batch.SMALL_LOOP_BYTES}"
+    )
+    assert not td.batch.compile_small_loops_whole(environ)  # already there: unchanged
+    own = {"XLA_FLAGS": "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=1024"}
+    assert not td.batch.compile_small_loops_whole(own)
+    assert own["XLA_FLAGS"].endswith("=1024")
+
+
+@pytest.mark.skipif(jax.__version_info__ < (0, 7, 1), reason="XLA:CPU hoists loops from JAX 0.7.1")
+def test_the_mechanical_sub_steps_compile_to_one_kernel():
+    """conftest raised the small-loop size after importing JAX, as the command line does: the
+    mechanical sub-step loop then runs as one XLA:CPU call (benchmarks/README.md)."""
+    if jax.default_backend() != "cpu":
+        pytest.skip("an XLA:CPU option")
+    if f"threshold={td.batch.SMALL_LOOP_BYTES}" not in os.environ.get("XLA_FLAGS", ""):
+        pytest.skip("XLA_FLAGS sets backend options of its own")
+    table = td.build_table([{}], overrides={"numerics.n_theta": 16, "numerics.n_z": 4})
+    config = td.batch.config_from_flat(table.iloc[0][list(td.batch.STATIC_NAMES)].to_dict())
+    params = td.params_batch(table, jnp.float32)
+    compiled = jax.jit(td.batched_kernel(config, devices=1)).lower(params).compile()
+    assert "xla_cpu_small_call" in compiled.as_text()
 
 
 def _gradient_case():

@@ -9,6 +9,7 @@ a static :class:`~touchdown.params.Config` through :func:`batched_kernel` in fix
 from __future__ import annotations
 
 import functools
+import os
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -60,6 +61,31 @@ def resolve_dtype(precision: str | None):
 #: rows per device that run side by side on a CPU: their tread fields (16 KB a row in float32)
 #: stay in the core's L2 cache (benchmarks/README.md)
 CPU_SUB_BATCH = 64
+
+
+#: XLA:CPU compiles a while loop whose buffers total fewer bytes than this into one kernel,
+#: instead of dispatching each of its operations on every iteration (XLA's default is 1 KiB).
+#: 1 MiB takes in the mechanical sub-steps of a 64-row sub-batch, primal and jvp; the loops over
+#: the tread field are larger and hold a matmul kernel, which keeps them out (benchmarks/README.md)
+SMALL_LOOP_BYTES = 2**20
+_SMALL_LOOP_OPTION = "xla_cpu_small_while_loop_byte_threshold"
+
+
+def compile_small_loops_whole(environ=os.environ) -> bool:
+    """Before JAX starts: raise XLA:CPU's small-loop size to :data:`SMALL_LOOP_BYTES` (through
+    ``XLA_FLAGS``, which JAX reads once, when it starts). Returns whether it changed anything.
+
+    A ``XLA_FLAGS`` that already sets ``--xla_backend_extra_options`` is left as it is: the user's
+    options stand (``...=xla_cpu_small_while_loop_byte_threshold=1024`` restores XLA's default).
+    The command line calls this; in Python call it before the first computation. It changes how
+    the loops are compiled, not what they compute (results agree to rounding).
+    """
+    flags = environ.get("XLA_FLAGS", "")
+    if "xla_backend_extra_options" in flags:
+        return False
+    option = f"--xla_backend_extra_options={_SMALL_LOOP_OPTION}={SMALL_LOOP_BYTES}"
+    environ["XLA_FLAGS"] = f"{flags} {option}".strip()
+    return True
 
 
 def local_devices(count: int | None = None) -> list:

@@ -152,8 +152,12 @@ def _add_devices(p: argparse.ArgumentParser) -> None:
 
 def start_devices(requested: int | None) -> None:
     """Before JAX starts: give the CPU backend one device per core (or ``requested``), so that
-    a batch is split over every core. Does nothing once JAX has started (e.g. under pytest)."""
+    a batch is split over every core, and let it compile the mechanical sub-step loop whole
+    (:func:`~touchdown.batch.compile_small_loops_whole`). Does nothing once JAX has started
+    (e.g. under pytest)."""
     import jax
+
+    from touchdown.batch import compile_small_loops_whole
 
     if requested is not None and requested < 1:
         raise InputError(f"--devices = {requested}: must be >= 1")
@@ -161,7 +165,8 @@ def start_devices(requested: int | None) -> None:
     try:
         jax.config.update("jax_num_cpu_devices", max(requested or 1, cores or 1))
     except RuntimeError:  # JAX already started: keep its devices; `devices` is checked later
-        pass
+        return
+    compile_small_loops_whole()
 
 
 def _add_dataset_options(p: argparse.ArgumentParser) -> None:
