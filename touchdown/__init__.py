@@ -14,6 +14,8 @@ Public API (everything else may change):
   TOML definitions into parquet datasets, and reading them back.
 - :func:`batched_kernel`, :func:`simulate_scenario`, :class:`Params`, :class:`Config`: the pure
   JAX functions and pytrees, for gradients and custom batching.
+- :func:`compile_small_loops_whole`: before the first computation, the XLA:CPU loop setting the
+  command line uses (docs/sweeps.md, Devices).
 - :data:`REGISTRY`, :data:`SURFACES`: parameter metadata (dotted names, units, ranges) and
   runway surfaces. :class:`InputError`: raised on bad input.
 """
@@ -21,7 +23,13 @@ Public API (everything else may change):
 from importlib.metadata import PackageNotFoundError, version
 
 from touchdown.approach import simulate_turbine, size_turbine, turbine_for_landing
-from touchdown.batch import batched_kernel, params_batch, simulate, simulate_history
+from touchdown.batch import (
+    batched_kernel,
+    compile_small_loops_whole,
+    params_batch,
+    simulate,
+    simulate_history,
+)
 from touchdown.calibrate import calibrate, read_reference, validate
 from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_to_flat
 from touchdown.prespin import min_prespin
@@ -48,6 +56,7 @@ __all__ = [
     "batched_kernel",
     "build_table",
     "calibrate",
+    "compile_small_loops_whole",
     "load_param_file",
     "load_spec",
     "min_prespin",
