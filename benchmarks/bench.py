@@ -66,9 +66,9 @@ import numpy as np  # noqa: E402
 
 import touchdown as td  # noqa: E402
 from touchdown.batch import (  # noqa: E402
-    CPU_SUB_BATCH,
     _row_sharding,
     batched_kernel,
+    cpu_sub_batch,
     local_devices,
     params_batch,
 )
@@ -280,10 +280,11 @@ def derivatives(args) -> dict:
 def jvp_split(args) -> list[dict]:
     """Where the jvp's time goes: primal and jvp of the same 512 float32 rows on the default grid
     and on the tiny grid of :data:`BREAKDOWN_GRIDS` (the mechanics alone), with each device's
-    sub-batches of 64 and of 32 rows (at 32 the field and its tangent fit the L2 together); the
-    field's part is the difference of the two grids. The eight runs alternate, best of >= 5."""
+    sub-batches of 64 rows (the fixed size before the rule) and of 32 (``cpu_sub_batch``'s for this
+    grid: the field and its tangent fit the L2 together); the field's part is the difference of
+    the two grids. The eight runs alternate, best of >= 5."""
     grids = {"whole": "default 256 x 16", "mechanics": "tiny 8 x 2 (mechanics)"}
-    sub_batches = (CPU_SUB_BATCH, CPU_SUB_BATCH // 2)
+    sub_batches = (64, 32)
     runs = {}
     for sub_batch in sub_batches:
         for part, grid in grids.items():
@@ -347,11 +348,11 @@ def limit(args) -> dict:
     fma_s = _best(lambda: fma(y), 3)
     flops = 2 * chains * depth * repeats * y.size / fma_s
 
-    # the stencil alone (update + reported temperature), 64 rows per device as in the model's
-    # sub-batches, 1000 steps, two per loop iteration as in the model
-    n_rows = 64 * len(used)
+    # the stencil alone (update + reported temperature), one of the model's sub-batches per
+    # device, 1000 steps, two per loop iteration as in the model
+    config = _config(td.build_table(envelope(1)))
+    n_rows = cpu_sub_batch(config, jax.numpy.float32) * len(used)
     table = td.build_table(envelope(n_rows))
-    config = _config(table)
     params = params_batch(table, jax.numpy.float32)
     cells = jax.numpy.asarray(
         thermal.depth_cells(config.n_z, config.depth, config.dz0), jax.numpy.float32

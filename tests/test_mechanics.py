@@ -173,6 +173,23 @@ def test_two_devices_give_the_numbers_of_one(small):
         np.testing.assert_allclose(whole[name], pieces[name], rtol=1e-12, atol=1e-12)
 
 
+def test_cpu_sub_batches_hold_half_a_megabyte_of_field_between_8_and_64_rows():
+    def rows(n_theta, n_z, dtype):
+        config = td.batch.config_from_flat(
+            td.build_table([{}], overrides={"numerics.n_theta": n_theta, "numerics.n_z": n_z})
+            .iloc[0][list(td.batch.STATIC_NAMES)]
+            .to_dict()
+        )
+        return td.batch.cpu_sub_batch(config, dtype)
+
+    assert rows(256, 16, jnp.float32) == 32  # 16 KiB a row
+    assert rows(256, 16, jnp.float64) == 16
+    assert rows(512, 16, jnp.float64) == 8
+    assert rows(384, 16, jnp.float32) == 16  # 24 KiB a row: 21 rows fit, the power of two below
+    assert rows(8, 2, jnp.float32) == 64  # the cap
+    assert rows(8192, 16, jnp.float64) == 8  # the floor (1 MiB a row)
+
+
 def test_the_small_loop_option_joins_xla_flags_once_and_a_users_own_options_stand():
     environ = {"XLA_FLAGS": "--xla_dump_to=/tmp/x"}
     assert td.batch.compile_small_loops_whole(environ)

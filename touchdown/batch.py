@@ -58,15 +58,26 @@ def resolve_dtype(precision: str | None):
     return jnp.dtype(precision)
 
 
-#: rows per device that run side by side on a CPU: their tread fields (16 KB a row in float32)
-#: stay in the core's L2 cache (benchmarks/README.md)
-CPU_SUB_BATCH = 64
+#: tread-field bytes of one device's sub-batch on a CPU: the field, its update and a jvp's tangents
+#: then stay in a core's L2 cache (2 MB on this project's machine; benchmarks/README.md)
+CPU_FIELD_BYTES = 2**19
+
+
+def cpu_sub_batch(config: Config, dtype) -> int:
+    """Rows per sub-batch on a CPU device: the power of two, from 8 to 64, whose tread fields
+    fill :data:`CPU_FIELD_BYTES` (32 rows of the default 256 x 16 grid in float32, 16 in
+    float64). The cap keeps grids whose field costs nothing from taking thousands of rows, and
+    the mechanical sub-step loop well inside :data:`SMALL_LOOP_BYTES`."""
+    row_bytes = config.n_theta * config.n_z * jnp.dtype(dtype).itemsize
+    rows = max(CPU_FIELD_BYTES // row_bytes, 1)
+    return min(max(1 << (rows.bit_length() - 1), 8), 64)
 
 
 #: XLA:CPU compiles a while loop whose buffers total fewer bytes than this into one kernel,
 #: instead of dispatching each of its operations on every iteration (XLA's default is 1 KiB).
-#: 1 MiB takes in the mechanical sub-steps of a 64-row sub-batch, primal and jvp; the loops over
-#: the tread field are larger and hold a matmul kernel, which keeps them out (benchmarks/README.md)
+#: 1 MiB takes in the mechanical sub-steps of sub-batches up to 64 rows, primal and jvp; the loops
+#: over the tread field are larger and hold a matmul kernel, which keeps them out
+#: (benchmarks/README.md)
 SMALL_LOOP_BYTES = 2**20
 _SMALL_LOOP_OPTION = "xla_cpu_small_while_loop_byte_threshold"
 
@@ -125,12 +136,12 @@ def batched_kernel(
 
     The rows are split evenly over the first ``devices`` local devices (None: all; the batch is
     padded inside to a multiple of their number), and each device runs its share in sub-batches
-    of ``sub_batch`` rows (``lax.map``; None: all at once; -1: :data:`CPU_SUB_BATCH` on a CPU,
-    all at once on an accelerator). Neither choice changes the numbers.
+    of ``sub_batch`` rows (``lax.map``; None: all at once; -1: :func:`cpu_sub_batch` rows on a
+    CPU, all at once on an accelerator). Neither choice changes the numbers.
     """
     used = local_devices(devices)
-    if sub_batch == -1:
-        sub_batch = CPU_SUB_BATCH if used[0].platform == "cpu" else None
+    if sub_batch == -1 and used[0].platform != "cpu":
+        sub_batch = None
     mesh = jax.sharding.Mesh(np.asarray(used), ("rows",))
     rows = jax.sharding.PartitionSpec("rows")
 
@@ -138,7 +149,10 @@ def batched_kernel(
         return simulate_scenario(params, config, history_every)
 
     def per_device(params: Params):
-        return jax.lax.map(one, params, batch_size=sub_batch)
+        size = sub_batch
+        if size == -1:  # sized by the field's bytes, so by the dtype traced here
+            size = cpu_sub_batch(config, jnp.result_type(params.landing.speed))
+        return jax.lax.map(one, params, batch_size=size)
 
     # initial values that do not depend on the inputs are not marked as varying over devices;
     # rows are independent, so the check has nothing to protect here. One device needs no
