@@ -172,9 +172,10 @@ def depth_weights(cells, report_depth):
 def reported_temperature(temperature, cells, params: Params, arc):
     """T_rep [degC] per column, shape (n_theta,): volume mean d_rep deep and l_rep long."""
     weights = depth_weights(cells, params.thermal.report_depth)
-    # a contraction, not a broadcast product and sum: JAX 0.12's XLA:CPU hands that pattern to
-    # YNNPACK with the weights materialised across the field, which made the whole model 1.5x
-    # slower; the dot runs at 0.10's speed on both (benchmarks/README.md, JAX versions)
+    # a contraction, not a broadcast product and sum: the XLA:CPU of JAX 0.11 and 0.12 hands that
+    # pattern to YNNPACK with the weights materialised across the field (the model 1.4-1.5x
+    # slower, the pre-spin solver's memory growing without bound); the dot is as fast as 0.10's
+    # sum on all three (benchmarks/README.md, JAX versions)
     column_mean = jnp.matmul(weights, temperature, precision=lax.Precision.HIGHEST)
     half_width = 0.5 * params.thermal.report_length / arc
     return circular_window_mean(column_mean, half_width)
