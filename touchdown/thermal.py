@@ -174,8 +174,8 @@ def reported_temperature(temperature, cells, params: Params, arc):
     weights = depth_weights(cells, params.thermal.report_depth)
     # a contraction, not a broadcast product and sum: the XLA:CPU of JAX 0.11 and 0.12 hands that
     # pattern to YNNPACK with the weights materialised across the field (the model 1.4-1.5x
-    # slower, the pre-spin solver's memory growing without bound); the dot is as fast as 0.10's
-    # sum on all three (benchmarks/README.md, JAX versions)
+    # slower; on 0.12 the pre-spin solver's memory grew without bound); the dot is as fast as
+    # 0.10's sum on all three (benchmarks/README.md, JAX versions)
     column_mean = jnp.matmul(weights, temperature, precision=lax.Precision.HIGHEST)
     half_width = 0.5 * params.thermal.report_length / arc
     return circular_window_mean(column_mean, half_width)
