@@ -243,8 +243,11 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
         1.0 + dt * uptake / capacity[0]
     )
     heat_input = source - uptake * top
-    surface_row = jnp.arange(temperature.shape[0])[:, None] == 0
-    into_cell = into_cell + jnp.where(surface_row, heat_input - convection, 0.0)
+    # padded onto the surface row, not selected there: a fused update then evaluates the surface
+    # input once per column (pad's branch), not per cell (a select evaluates both sides), when
+    # nothing else reads it (e.g. a tangent whose other uses are pruned; benchmarks/README.md)
+    below_surface = temperature.shape[0] - 1
+    into_cell = into_cell + jnp.pad((heat_input - convection)[None], ((0, below_surface), (0, 0)))
     return temperature + dt * into_cell / capacity[:, None], heat_input, convection
 
 
