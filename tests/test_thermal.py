@@ -191,6 +191,44 @@ def test_thermal_gradients_match_finite_differences(name):
     check_gradients(params, config, name, metrics, step=1e-6 * max(abs(x0), 1e-3), rtol=1e-3)
 
 
+def test_differentiate_gives_the_named_metrics_their_derivatives_and_the_rest_none():
+    """A kernel told which metrics are differentiated gives those the tangent of the full
+    kernel (float64, same operations: to rounding) and every other output a zero one. One
+    metric at a time for those the package differentiates (a summary missing from one's
+    dependencies would then show), the rest as one group."""
+    from touchdown.calibrate import DEFAULT_METRICS
+    from touchdown.simulate import SUMMARIES_OF
+
+    params, config = scenario({"prespin": 0.0}, **{"numerics.n_theta": 32, "numerics.n_z": 8})
+    names = list(SUMMARIES_OF)
+    flat = td.params_to_flat(params)
+    # one direction that moves every metric: pre-spin, sink rate, speed and the footprint
+    direction = {"prespin": 1.0, "sink_rate": 0.5, "speed": 2.0, "thermal.report_length": 0.1}
+
+    def tangents(differentiate):
+        def f(scale):
+            moved = {k: v + scale * direction.get(k, 0.0) for k, v in flat.items()}
+            out, _ = td.simulate_scenario(
+                td.params_from_flat(moved), config, differentiate=differentiate
+            )
+            return jnp.stack([out[m] for m in names])
+
+        return np.asarray(jax.jit(lambda x: jax.jvp(f, (x,), (jnp.ones_like(x),))[1])(0.0))
+
+    full = tangents(None)
+    alone = ("peak_temp_c",) + DEFAULT_METRICS
+    for group in [(m,) for m in dict.fromkeys(alone)] + [tuple(m for m in names if m not in alone)]:
+        got = tangents(group)
+        asked = np.isin(names, group)
+        np.testing.assert_allclose(got[asked], full[asked], rtol=1e-9, atol=1e-12)
+        assert np.all(got[~asked] == 0), group
+    # the check is not vacuous: all but the two event times move, and every metric is finite
+    assert np.count_nonzero(full) == len(names) - 2 and np.all(np.isfinite(full))
+
+    with pytest.raises(td.InputError, match=r"differentiate = \('peak_temp',\) is not allowed"):
+        td.batched_kernel(config, differentiate=("peak_temp",))
+
+
 def test_reverse_mode_over_64_rows_fits_in_two_gigabytes():
     """Checkpointed blocks keep the memory of a reverse pass bounded (compiled, not run)."""
     table = td.build_table([{"prespin": 0.2}] * 64)

@@ -29,7 +29,14 @@ from touchdown.params import (
     params_from_flat,
 )
 from touchdown.scenarios import InputError, build_table, stability_error, unstable_rows
-from touchdown.simulate import EXTRA_METRICS, METRICS, STATUS_NAMES, UNSTABLE, simulate_scenario
+from touchdown.simulate import (
+    EXTRA_METRICS,
+    METRICS,
+    STATUS_NAMES,
+    UNSTABLE,
+    held_summaries,
+    simulate_scenario,
+)
 
 #: how many times a batched kernel has been traced (a test guards against recompiles)
 TRACE_COUNT = {"n": 0}
@@ -124,12 +131,12 @@ def _row_sharding(devices: list):
     return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rows"))
 
 
-@functools.lru_cache(maxsize=64)
 def batched_kernel(
     config: Config,
     history_every: int | None = None,
     devices: int | None = None,
     sub_batch: int | None = -1,
+    differentiate=None,
 ):
     """The jitted array function for a batch: ``Params`` with ``(batch,)`` leaves -> (metrics,
     history) with ``(batch, ...)`` leaves. Differentiable with ``jax.jvp``/``jax.grad``.
@@ -138,7 +145,19 @@ def batched_kernel(
     padded inside to a multiple of their number), and each device runs its share in sub-batches
     of ``sub_batch`` rows (``lax.map``; None: all at once; -1: :func:`cpu_sub_batch` rows on a
     CPU, all at once on an accelerator). Neither choice changes the numbers.
+
+    ``differentiate`` names the metrics whose derivatives the caller takes (None: every output);
+    the other outputs are then constants to JAX's transformations, and their tangents are not
+    computed (:func:`~touchdown.simulate.simulate_scenario`).
     """
+    if differentiate is not None:
+        held_summaries(differentiate)  # a bad name fails here, before anything is traced
+        differentiate = tuple(differentiate)
+    return _batched_kernel(config, history_every, devices, sub_batch, differentiate)
+
+
+@functools.lru_cache(maxsize=64)
+def _batched_kernel(config, history_every, devices, sub_batch, differentiate):
     used = local_devices(devices)
     if sub_batch == -1 and used[0].platform != "cpu":
         sub_batch = None
@@ -146,7 +165,7 @@ def batched_kernel(
     rows = jax.sharding.PartitionSpec("rows")
 
     def one(params: Params):
-        return simulate_scenario(params, config, history_every)
+        return simulate_scenario(params, config, history_every, differentiate)
 
     def per_device(params: Params):
         size = sub_batch

@@ -325,7 +325,7 @@ def objective(
         raise InputError("calibrate: every reference row must share the static options")
     config = config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
     base = params_to_flat(params_batch(table, jnp.float64))
-    kernel = batched_kernel(config, devices=1, sub_batch=None)
+    kernel = batched_kernel(config, devices=1, sub_batch=None, differentiate=chosen)
 
     lo = jnp.asarray([limits[n][0] for n in fit])
     hi = jnp.asarray([limits[n][1] for n in fit])

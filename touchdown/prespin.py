@@ -56,7 +56,7 @@ def solver_kernel(
 ):
     """The jitted solver for a batch: (Params (batch,), t_crit, p_max, tolerance) ->
     (p, peak at p, iterations, converged, status), each (batch,)."""
-    kernel = batched_kernel(config, devices=devices)
+    kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
 
     def peak(params, prespin):
         landing = dataclasses.replace(params.landing, prespin=prespin)
@@ -292,7 +292,7 @@ def design_prespin(
         return config, jax.device_put(params_batch(table, dtype), _row_sharding(used))
 
     config, base = prepared(population)
-    kernel = batched_kernel(config, devices=devices)
+    kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
     ratio = np.asarray(base.landing.speed / base.tyre.radius)  # omega0 per unit pre-spin
     x_max = p_max if parametrisation == "fraction" else p_max * float(ratio.min())
     unit = "-" if parametrisation == "fraction" else "rad/s"

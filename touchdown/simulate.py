@@ -20,6 +20,7 @@ from touchdown._smooth import safe_divide
 from touchdown.friction import force_per_load, scaled, spin_step, temperature_factor
 from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
 from touchdown.params import Config, Params
+from touchdown.scenarios import InputError
 from touchdown.tyre import band_width, contact_patch, rolling_radius
 
 #: slip-ratio thresholds of the skid metrics (MODEL.md section 10)
@@ -63,6 +64,62 @@ EXTRA_METRICS = (
     "min_omega_ring_rad_s",
     "max_slip_ring",
 )
+
+#: the running summaries of the scan behind each metric. The carry's other entries (gear, spin,
+#: tread field, the current thermal step's heat input, ...) are the state and always carry
+#: derivatives; a summary no requested metric needs is held constant (see simulate_scenario)
+SUMMARIES_OF = {
+    "peak_temp_c": ("peak_temp",),
+    "peak_surface_temp_c": ("peak_surface_temp",),
+    "time_of_peak_temp_s": ("time_of_peak_temp",),
+    "full_skid_time_s": ("full_skid_time", "slip"),
+    "full_skid_distance_m": ("full_skid_time", "slip"),
+    "skid_time_s": ("skid_time", "slip"),
+    "skid_distance_m": ("skid_time", "slip"),
+    "slip_distance_m": ("slip_distance",),
+    "max_omega_rad_s": ("max_omega",),
+    "min_omega_rad_s": ("min_omega",),
+    "max_slip": ("max_slip",),
+    "peak_load_n": ("peak_load",),
+    "time_of_peak_load_s": ("time_of_peak_load",),
+    "friction_energy_j": ("friction_energy",),
+    "tread_energy_j": ("tread_energy",),
+    "wear_g": ("wear", "slip_work", "hot_temp"),
+    "peak_wear_rate_g_s": ("peak_wear_rate", "slip_work", "hot_temp"),
+    "smooth_peak_temp_c": ("smooth_peak_max", "smooth_peak_sum"),
+    "smooth_skid_time_s": ("smooth_skid_time",),
+    "final_omega_rad_s": (),
+    "final_slip": ("slip",),
+    "tread_heat_stored_j": (),
+    "convection_loss_j": ("convection_loss",),
+    "max_omega_ring_rad_s": ("max_omega_ring", "max_omega"),
+    "min_omega_ring_rad_s": ("min_omega_ring", "min_omega"),
+    "max_slip_ring": ("max_slip_ring", "max_slip"),
+}
+#: summaries kept for the time histories only
+_HISTORY_SUMMARIES = ("flux", "friction_force")
+
+
+def held_summaries(differentiate) -> frozenset:
+    """The summaries to hold constant when only the metrics ``differentiate`` (names from
+    :data:`METRICS` and :data:`EXTRA_METRICS`) need derivatives; None: none held."""
+    if differentiate is None:
+        return frozenset()
+    unknown = [name for name in differentiate if name not in SUMMARIES_OF]
+    if unknown or isinstance(differentiate, str):
+        raise InputError(
+            f"differentiate = {differentiate!r} is not allowed: must be None or a sequence of "
+            f"metric names from {', '.join(SUMMARIES_OF)}"
+        )
+    every = {key for keys in SUMMARIES_OF.values() for key in keys} | set(_HISTORY_SUMMARIES)
+    needed = {key for name in differentiate for key in SUMMARIES_OF[name]}
+    return frozenset(every - needed)
+
+
+def _hold(summaries: dict, held: frozenset) -> dict:
+    # a held summary's tangent is a symbolic zero: the scan does not carry it, and XLA drops the
+    # operations that computed it
+    return {k: lax.stop_gradient(v) if k in held else v for k, v in summaries.items()}
 
 
 @jax.tree_util.register_dataclass
@@ -150,8 +207,9 @@ def _initial_state(params: Params, config: Config, cells) -> State:
     return State(gear0, zero, omega0, rim0, zero, temperature, mech, heat)
 
 
-def _mechanical_step(state: State, params: Params, config: Config) -> State:
-    """One dt of gear, spin and slip; accumulates the mechanical metrics and the heat input."""
+def _mechanical_step(state: State, params: Params, config: Config, held=frozenset()) -> State:
+    """One dt of gear, spin and slip; accumulates the mechanical metrics and the heat input
+    (the summaries in ``held`` without derivatives)."""
     dt = config.dt
     m = state.mech
     speed = params.landing.speed
@@ -237,7 +295,8 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
             min_omega_ring=jnp.minimum(m["min_omega_ring"], omega_new),
             max_slip_ring=jnp.maximum(m["max_slip_ring"], slip_new),
         )
-    heat = {**state.heat, "friction_force": friction_force}
+    mech = _hold(mech, held)
+    heat = _hold({**state.heat, "friction_force": friction_force}, held)
     rotation = state.rotation + dt * omega_mid
     return State(gear_new, rotation, omega_new, rim_new, twist_new, state.temperature, mech, heat)
 
@@ -245,10 +304,11 @@ def _mechanical_step(state: State, params: Params, config: Config) -> State:
 _INTERVAL_KEYS = ("heat_in", "area_dt", "length_dt", "rotation_dt", "slip_work")
 
 
-def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
-    """``thermal_every`` mechanical steps, then one stencil step with the heat they produced."""
+def _thermal_step(state: State, params: Params, config: Config, cells, held=frozenset()) -> State:
+    """``thermal_every`` mechanical steps, then one stencil step with the heat they produced
+    (the summaries in ``held`` without derivatives)."""
     state = lax.fori_loop(
-        0, config.thermal_every, lambda _, s: _mechanical_step(s, params, config), state
+        0, config.thermal_every, lambda _, s: _mechanical_step(s, params, config, held), state
     )
     dt = config.dt_thermal
     m, h = state.mech, state.heat
@@ -292,6 +352,7 @@ def _thermal_step(state: State, params: Params, config: Config, cells) -> State:
         "flux": flux,
         "friction_force": h["friction_force"],
     }
+    heat = _hold(heat, held)
     if "contact_temp" in h:  # what the next interval's friction sees (one thermal step late)
         heat["contact_temp"] = jnp.where(
             jnp.sum(share) > 0, jnp.sum(share * surface), h["contact_temp"]
@@ -335,7 +396,12 @@ def block_length(n_steps: int) -> int:
     return min(divisors, key=lambda d: (n_steps // d + d, d % 2))
 
 
-def simulate_scenario(params: Params, config: Config, history_every: int | None = None):
+def simulate_scenario(
+    params: Params,
+    config: Config,
+    history_every: int | None = None,
+    differentiate: tuple[str, ...] | None = None,
+):
     """Simulate one touchdown.
 
     Args:
@@ -343,12 +409,17 @@ def simulate_scenario(params: Params, config: Config, history_every: int | None 
         config: static configuration.
         history_every: if given, also return a snapshot every this many thermal steps (must divide
             the number of thermal steps).
+        differentiate: the metrics whose derivatives the caller takes (None: every output).
+            Every other output, the history included, is then a constant to JAX's transformations
+            (zero derivative) and its tangent is never computed: a jvp of the peak temperature
+            alone costs about a sixth less than one of every output (benchmarks/README.md).
 
     Returns:
         (metrics, history): ``metrics`` maps the names in :data:`METRICS` and
         :data:`EXTRA_METRICS` plus ``bounced`` and ``status`` to scalars; ``history`` maps record
         names to arrays with a leading time axis, or is None.
     """
+    held = held_summaries(differentiate)
     dtype = jnp.result_type(params.landing.speed)
     cells = jnp.asarray(thermal.depth_cells(config.n_z, config.depth, config.dz0), dtype=dtype)
     state = _initial_state(params, config, cells)
@@ -357,7 +428,7 @@ def simulate_scenario(params: Params, config: Config, history_every: int | None 
     n_blocks = n_steps // per_block
 
     # checkpointing: reverse mode stores one carry per block and per step of one block
-    step = jax.checkpoint(lambda s: _thermal_step(s, params, config, cells))
+    step = jax.checkpoint(lambda s: _thermal_step(s, params, config, cells, held))
 
     @jax.checkpoint
     def block(s):
@@ -367,17 +438,23 @@ def simulate_scenario(params: Params, config: Config, history_every: int | None 
         # a reverse pass gets 1.6x slower (benchmarks/README.md, Derivatives)
         return lax.fori_loop(0, per_block, lambda _, x: step(x), s, unroll=2)
 
+    def constant(tree):  # an output whose derivative was not asked for
+        return tree if differentiate is None else jax.tree.map(lax.stop_gradient, tree)
+
     def body(s, _):
         s = block(s)
-        return s, (_record(s, params, config, cells) if history_every else None)
+        return s, (constant(_record(s, params, config, cells)) if history_every else None)
 
     state, history = lax.scan(body, state, None, length=n_blocks)
     if history_every:
-        first = _record(_initial_state(params, config, cells), params, config, cells)
+        first = constant(_record(_initial_state(params, config, cells), params, config, cells))
         history = jax.tree.map(lambda a, b: jnp.concatenate([a[None], b]), first, history)
+    metrics = _metrics(state, params, config, cells)
+    asked = set(metrics) if differentiate is None else set(differentiate)
+    metrics = {k: v if k in asked else constant(v) for k, v in metrics.items()}
     # a barrier keeps every metric live: XLA otherwise prunes the scan for a caller that reads
     # one metric and the loop it is left with runs about 5x slower (benchmarks/README.md)
-    return lax.optimization_barrier(_metrics(state, params, config, cells)), history
+    return lax.optimization_barrier(metrics), history
 
 
 def _metrics(state: State, params: Params, config: Config, cells) -> dict:
