@@ -205,11 +205,19 @@ def reference(args) -> dict:
     return out
 
 
-def _compiled_derivative(precision: str, n: int, mode: str, overrides=None, sub_batch: int = -1):
+def _compiled_derivative(
+    precision: str,
+    n: int,
+    mode: str,
+    overrides=None,
+    sub_batch: int = -1,
+    differentiate=("peak_temp_c",),
+):
     """(compiled primal, compiled derivative, their argument) of the peak temperature of n
-    envelope rows: ``mode`` "jvp" (in the pre-spin) or "grad" (of the sum, in every parameter)."""
+    envelope rows: ``mode`` "jvp" (in the pre-spin) or "grad" (of the sum, in every parameter);
+    the kernel's ``differentiate`` (None: the tangents of every output)."""
     table = td.build_table(envelope(n, seed=2), overrides=overrides)
-    kernel = batched_kernel(_config(table), sub_batch=sub_batch)
+    kernel = batched_kernel(_config(table), sub_batch=sub_batch, differentiate=differentiate)
     params = jax.device_put(
         params_batch(table, jnp_dtype(precision)), _row_sharding(local_devices())
     )
@@ -249,8 +257,10 @@ def _best_alternated(functions: dict, repeats: int) -> dict:
     return best
 
 
-def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
-    primal, derived, params = _compiled_derivative(precision, n, mode)
+def _derivative(
+    precision: str, n: int, mode: str, repeats: int = 3, differentiate=("peak_temp_c",)
+) -> dict:
+    primal, derived, params = _compiled_derivative(precision, n, mode, differentiate=differentiate)
     t = _best_alternated(
         {"primal": lambda: primal(params), "derived": lambda: derived(params)}, repeats
     )
@@ -258,6 +268,7 @@ def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
         "precision": precision,
         "batch": n,
         "wrt": "prespin (one tangent)" if mode == "jvp" else "every traced parameter",
+        "of": "peak_temp_c" if differentiate else "every output",
         "primal_s": round(t["primal"], 3),
         "derivative_s": round(t["derived"], 3),
         "ratio": round(t["derived"] / t["primal"], 2),
@@ -269,11 +280,18 @@ def _derivative(precision: str, n: int, mode: str, repeats: int = 3) -> dict:
 def derivatives(args) -> dict:
     """Forward-mode jvp of the peak temperature in the pre-spin (float32, 512 rows) and the
     reverse-mode gradient of the summed peak temperature in every traced parameter (float64,
-    64 rows, checkpointed scan), each as a time ratio to the primal of the same batch."""
+    64 rows, checkpointed scan), each as a time ratio to the primal of the same batch, with the
+    kernel told that only the peak temperature is differentiated (as the pre-spin solver
+    runs it); and the same jvp with the tangents of every output (the kernel's default)."""
     out = {}
-    for precision, n, mode in (("float32", 512, "jvp"), ("float64", 64, "grad")):
-        out[mode] = _derivative(precision, n, mode, max(args.repeats, 3))
-        print(json.dumps({mode: out[mode]}), flush=True)
+    cases = {
+        "jvp": ("float32", 512, "jvp", ("peak_temp_c",)),
+        "grad": ("float64", 64, "grad", ("peak_temp_c",)),
+        "jvp_every_output": ("float32", 512, "jvp", None),
+    }
+    for name, (precision, n, mode, differentiate) in cases.items():
+        out[name] = _derivative(precision, n, mode, max(args.repeats, 3), differentiate)
+        print(json.dumps({name: out[name]}), flush=True)
     return out
 
 
