@@ -93,6 +93,36 @@ def test_window_mean_prefix_sum_and_max_against_direct_sums(n):
     assert np.isnan(float(thermal.column_max(jnp.asarray(values))))
 
 
+@pytest.mark.parametrize("n", [8, 17, 256])
+def test_window_max_and_its_tangent_against_the_window_means(n):
+    """window_max is the largest window mean; its tangent, from the closed-form weights of the
+    first column at the maximum, is that column's window mean differentiated, in the profile
+    and in the window's length, for windows from under a column to more than a turn."""
+    rng = np.random.default_rng(n)
+    values = jnp.asarray(rng.normal(100.0, 30.0, n))
+    d_values = jnp.asarray(rng.normal(size=n))
+    for half in (0.3, 2.75, 0.5 * n - 0.2, 1.3 * n):
+        half = jnp.asarray(half)
+        means = thermal.circular_window_mean(values, half)
+        rows = jax.jacfwd(thermal.circular_window_mean)(values, half)  # the window's linear map
+        weights = jnp.stack([thermal.window_weights(jnp.asarray(j), half, n) for j in range(n)])
+        np.testing.assert_allclose(weights, rows, atol=1e-13)
+        top = int(jnp.argmax(means))
+
+        def top_mean(v, h, top=top):
+            return thermal.circular_window_mean(v, h)[top]
+
+        assert float(thermal.window_max(values, half)) == float(jnp.max(means))
+        for d_half in (0.0, 0.37):  # a zero tangent in the length is a symbolic zero inside
+            args, tangents = (values, half), (d_values, jnp.asarray(d_half))
+            got = jax.jvp(thermal.window_max, args, tangents)[1]
+            np.testing.assert_allclose(got, jax.jvp(top_mean, args, tangents)[1], rtol=1e-12)
+        got = jax.jvp(lambda h: thermal.window_max(values, h), (half,), (jnp.asarray(1.0),))[1]
+        # (atol: past a turn the mean hardly moves with the length, ~1e-13 K per column)
+        expected = jax.grad(top_mean, argnums=1)(values, half)
+        np.testing.assert_allclose(got, expected, rtol=1e-12, atol=1e-11)
+
+
 def test_partition_options_agree_with_each_other(small):
     e_t = math.sqrt(0.25 * 1125 * 1900)
     e_r = math.sqrt(1.4 * 2300 * 880)

@@ -328,8 +328,7 @@ def _thermal_step(state: State, params: Params, config: Config, cells, held=froz
     )
     column_area = arc * strip
     surface = thermal.surface_face_temperature(temperature, heat_input - convection, cells, params)
-    reported = thermal.reported_temperature(temperature, cells, params, arc)
-    hottest = thermal.column_max(reported)
+    reported, hottest = thermal.reported_and_hottest(temperature, cells, params, arc)
     t_now = m["step"].astype(rotation.dtype) * config.dt
 
     wear_step = wear.wear_mass(m["slip_work"], h["hot_temp"], params)

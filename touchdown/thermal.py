@@ -17,6 +17,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 from jax import lax
+from jax.custom_derivatives import SymbolicZero
 
 from touchdown._smooth import safe_divide, safe_sqrt
 from touchdown.params import Config, Params
@@ -163,6 +164,57 @@ def circular_window_mean(values, half_width):
     return (upper - lower) / (2.0 * half_width)
 
 
+def window_weights(column, half_width, n: int):
+    """Weight (n,) of every column in the window mean at ``column`` (an integer index): the
+    window's overlap with the column, all its periodic copies counted, over the window's length
+    2 ``half_width`` (in column units; sums to 1). A row of :func:`circular_window_mean`'s
+    linear map, in closed form."""
+    centre = column.astype(half_width.dtype) + 0.5
+    k = jnp.arange(n, dtype=half_width.dtype)
+
+    def covered(x):  # length of the copies of column k in [0, x], for every k
+        turns = jnp.floor(x / n)
+        return turns + jnp.clip(x - n * turns - k, 0.0, 1.0)
+
+    return (covered(centre + half_width) - covered(centre - half_width)) / (2.0 * half_width)
+
+
+@jax.custom_jvp
+def window_max(values, half_width):
+    """Largest window mean of a periodic profile: ``column_max(circular_window_mean(...))``.
+
+    Its derivative is the window weights of the first column at the maximum against the
+    profile's tangent (one pass over n columns), not the tangent of every window mean, of which
+    the maximum reads one (a prefix sum, shifts and the maxima's masks). At a tie this takes the
+    first column's tangent (jnp.max would take the mean over the tied columns): a choice among
+    the one-sided derivatives, on a set of measure zero.
+    """
+    return column_max(circular_window_mean(values, half_width))
+
+
+def _window_max_jvp(primals, tangents):
+    (values, half_width), (d_values, d_half_width) = primals, tangents
+    n = values.shape[-1]
+    means = circular_window_mean(values, half_width)
+    peak = column_max(means)
+    first = jnp.min(jnp.where(means == peak, jnp.arange(n), n))
+    d_peak = jnp.zeros_like(peak)
+    if not isinstance(d_values, SymbolicZero):
+        d_peak = d_peak + jnp.sum(window_weights(first, half_width, n) * d_values)
+    if not isinstance(d_half_width, SymbolicZero):
+        # the window's length moves too (a fit of l_rep or of the radius): the first column's
+        # mean differentiated in it
+        def at_first(h):
+            return circular_window_mean(values, h)[first]
+
+        d_peak = d_peak + jax.jvp(at_first, (half_width,), (d_half_width,))[1]
+    return peak, d_peak
+
+
+# symbolic zeros: a jvp in the pre-spin alone skips the half-width term
+window_max.defjvp(_window_max_jvp, symbolic_zeros=True)
+
+
 def depth_weights(cells, report_depth):
     """Weights (n_z,) of the volume mean over [0, d_rep]; partial cells by overlap; sum to 1."""
     tops = jnp.concatenate([jnp.zeros_like(cells[:1]), jnp.cumsum(cells)[:-1]])
@@ -171,14 +223,26 @@ def depth_weights(cells, report_depth):
 
 def reported_temperature(temperature, cells, params: Params, arc):
     """T_rep [degC] per column, shape (n_theta,): volume mean d_rep deep and l_rep long."""
+    return circular_window_mean(*_depth_mean(temperature, cells, params, arc))
+
+
+def reported_and_hottest(temperature, cells, params: Params, arc):
+    """(T_rep per column, its maximum T_hot) [degC]; the maximum through :func:`window_max`,
+    whose tangent costs one pass over the columns."""
+    column_mean, half_width = _depth_mean(temperature, cells, params, arc)
+    return circular_window_mean(column_mean, half_width), window_max(column_mean, half_width)
+
+
+def _depth_mean(temperature, cells, params: Params, arc):
+    """The field's mean over d_rep per column (n_theta,), and the window's half-length in
+    columns."""
     weights = depth_weights(cells, params.thermal.report_depth)
     # a contraction, not a broadcast product and sum: the XLA:CPU of JAX 0.11 and 0.12 hands that
     # pattern to YNNPACK with the weights materialised across the field (the model 1.4-1.5x
     # slower; on 0.12 the pre-spin solver's memory grew without bound); the dot is as fast as
     # 0.10's sum on all three (benchmarks/README.md, JAX versions)
     column_mean = jnp.matmul(weights, temperature, precision=lax.Precision.HIGHEST)
-    half_width = 0.5 * params.thermal.report_length / arc
-    return circular_window_mean(column_mean, half_width)
+    return column_mean, 0.5 * params.thermal.report_length / arc
 
 
 # --- heat partition and the stencil -------------------------------------------------------------
