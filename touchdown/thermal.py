@@ -165,11 +165,11 @@ def circular_window_mean(values, half_width):
 
 
 def window_weights(column, half_width, n: int):
-    """Weight (n,) of every column in the window mean at ``column`` (an integer index): the
+    """Weight (n,) of every column in the window mean at ``column`` (a whole index): the
     window's overlap with the column, all its periodic copies counted, over the window's length
     2 ``half_width`` (in column units; sums to 1). A row of :func:`circular_window_mean`'s
     linear map, in closed form."""
-    centre = column.astype(half_width.dtype) + 0.5
+    centre = jnp.asarray(column, half_width.dtype) + 0.5
     k = jnp.arange(n, dtype=half_width.dtype)
 
     def covered(x):  # length of the copies of column k in [0, x], for every k
@@ -197,7 +197,8 @@ def _window_max_jvp(primals, tangents):
     n = values.shape[-1]
     means = circular_window_mean(values, half_width)
     peak = column_max(means)
-    first = jnp.min(jnp.where(means == peak, jnp.arange(n), n))
+    # the index as a float: a min-reduce in the field's dtype, not in int64 under x64
+    first = jnp.min(jnp.where(means == peak, jnp.arange(n, dtype=means.dtype), n))
     d_peak = jnp.zeros_like(peak)
     if not isinstance(d_values, SymbolicZero):
         d_peak = d_peak + jnp.sum(window_weights(first, half_width, n) * d_values)
@@ -205,7 +206,7 @@ def _window_max_jvp(primals, tangents):
         # the window's length moves too (a fit of l_rep or of the radius): the first column's
         # mean differentiated in it
         def at_first(h):
-            return circular_window_mean(values, h)[first]
+            return circular_window_mean(values, h)[first.astype(jnp.int32)]
 
         d_peak = d_peak + jax.jvp(at_first, (half_width,), (d_half_width,))[1]
     return peak, d_peak
