@@ -266,12 +266,15 @@ def surface_heating(flux, contact_fraction, patch_length, cells, params: Params,
       in series with the half surface cell (T_s = T_1 + q dz_1 / (2k)), taken implicitly in T_1.
     """
     th = params.thermal
+    # no uptake as a constant, not as 0 * contact_fraction: its tangent is then a symbolic zero,
+    # and a jvp skips the implicit surface cell's quotient rule (same primal, bit for bit)
+    no_uptake = jnp.zeros_like(contact_fraction)
     if config.partition == "fixed":
-        return contact_fraction * th.eta * flux, 0.0 * contact_fraction
+        return contact_fraction * th.eta * flux, no_uptake
     runway_e = effusivity(th.runway_conductivity, th.runway_density, th.runway_specific_heat)
     if config.partition == "effusivity":
         tread_e = effusivity(th.tread_conductivity, th.tread_density, th.tread_specific_heat)
-        return contact_fraction * flux * tread_e / (tread_e + runway_e), 0.0 * contact_fraction
+        return contact_fraction * flux * tread_e / (tread_e + runway_e), no_uptake
     dwell = patch_length / params.landing.speed
     runway_resistance = safe_sqrt(dwell) / (0.5 * math.sqrt(math.pi) * runway_e)  # 1 / h_r
     half_cell = cells[0] / (2.0 * th.tread_conductivity)
