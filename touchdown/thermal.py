@@ -197,8 +197,9 @@ def _window_max_jvp(primals, tangents):
     n = values.shape[-1]
     means = circular_window_mean(values, half_width)
     peak = column_max(means)
-    # the index as a float: a min-reduce in the field's dtype, not in int64 under x64
-    first = jnp.min(jnp.where(means == peak, jnp.arange(n, dtype=means.dtype), n))
+    # an int32 min-reduce: XLA:CPU vectorises it (a float one, NaN-aware, took 4x as long; an
+    # int64 one, under x64, longer still)
+    first = jnp.min(jnp.where(means == peak, jnp.arange(n, dtype=jnp.int32), n))
     d_peak = jnp.zeros_like(peak)
     if not isinstance(d_values, SymbolicZero):
         d_peak = d_peak + jnp.sum(window_weights(first, half_width, n) * d_values)
@@ -206,7 +207,7 @@ def _window_max_jvp(primals, tangents):
         # the window's length moves too (a fit of l_rep or of the radius): the first column's
         # mean differentiated in it
         def at_first(h):
-            return circular_window_mean(values, h)[first.astype(jnp.int32)]
+            return circular_window_mean(values, h)[first]
 
         d_peak = d_peak + jax.jvp(at_first, (half_width,), (d_half_width,))[1]
     return peak, d_peak
