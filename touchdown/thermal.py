@@ -317,7 +317,9 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
     # nothing else reads it (e.g. a tangent whose other uses are pruned; benchmarks/README.md)
     below_surface = temperature.shape[0] - 1
     into_cell = into_cell + jnp.pad((heat_input - convection)[None], ((0, below_surface), (0, 0)))
-    return temperature + dt * into_cell / capacity[:, None], heat_input, convection
+    # a reciprocal per depth row and a multiply per cell: a divide per cell stays one in the
+    # compiled field updates (XLA:CPU), which made each of a jvp's 7-9 us slower
+    return temperature + into_cell * (dt / capacity)[:, None], heat_input, convection
 
 
 def surface_face_temperature(temperature, net_flux, cells, params: Params):
