@@ -405,10 +405,10 @@ def limit(args) -> dict:
     stencil_s = _best(lambda: loop(field, peak, params, source), 3)
     stencil_rate = steps * field.size / stencil_s
     itemsize = 4
-    # per cell and step, as implemented: 2 (face flux) + 1 (net) + 3 (scale, add) flops for the
-    # update and 2 for the reported depth mean; bytes: the field read and written once by the fused
-    # update and read once more by the depth mean
-    flops_per_cell, bytes_per_cell = 8, 3 * itemsize
+    # per cell and step, as implemented: 2 (face flux) + 1 (net) + 2 (times dt / C, add) flops
+    # for the update and 2 for the reported depth mean; bytes: the field read and written once by
+    # the fused update and read once more by the depth mean
+    flops_per_cell, bytes_per_cell = 7, 3 * itemsize
     out = {
         "bandwidth_gb_s": round(bandwidth / 1e9, 1),
         "l2_bandwidth_gb_s": round(cache_bandwidth / 1e9, 1),
