@@ -317,8 +317,8 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
     # nothing else reads it (e.g. a tangent whose other uses are pruned; benchmarks/README.md)
     below_surface = temperature.shape[0] - 1
     into_cell = into_cell + jnp.pad((heat_input - convection)[None], ((0, below_surface), (0, 0)))
-    # a reciprocal per depth row and a multiply per cell: a divide per cell stays one in the
-    # compiled field updates (XLA:CPU), which made each of a jvp's 7-9 us slower
+    # a reciprocal per depth row and a multiply per cell: XLA:CPU keeps a divide per cell as
+    # written, and each of a jvp's field updates took 7-9 us longer for it
     return temperature + into_cell * (dt / capacity)[:, None], heat_input, convection
 
 
