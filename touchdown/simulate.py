@@ -411,7 +411,7 @@ def simulate_scenario(
         differentiate: the metrics whose derivatives the caller takes (None: every output).
             Every other output, the history included, is then a constant to JAX's transformations
             (zero derivative) and its tangent is never computed: a jvp of the peak temperature
-            alone costs about a sixth less than one of every output (benchmarks/README.md).
+            alone costs about a quarter less than one of every output (benchmarks/README.md).
 
     Returns:
         (metrics, history): ``metrics`` maps the names in :data:`METRICS` and
