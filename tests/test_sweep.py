@@ -229,6 +229,29 @@ def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
     pd.testing.assert_frame_equal(read_dataset(out), read_dataset(full))
 
 
+def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monkeypatch, capsys):
+    import touchdown.sweep
+    from touchdown.cli import main
+
+    real, calls = touchdown.sweep.run_table, []
+
+    def interrupted_at_the_third_chunk(*args, **kwargs):
+        calls.append(1)
+        if len(calls) == 3:
+            raise KeyboardInterrupt
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(touchdown.sweep, "run_table", interrupted_at_the_third_chunk)
+    args = ["sweep", str(write(tmp_path, GRID)), "--out", str(tmp_path / "out"), "--quiet"]
+    assert main([*args, "--chunk-size", "2"]) == 130
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "Traceback" not in err
+    assert "interrupted; 2 whole part(s)" in err and "--resume" in err
+    assert main([*args, "--chunk-size", "2", "--resume"]) == 0
+    manifest = json.loads(capsys.readouterr().out)
+    assert manifest["rows_run_now"] == 2 and manifest["rows_written"] == 6
+
+
 SOBOL = (
     SMALL_FIXED
     + """

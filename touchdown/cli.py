@@ -886,8 +886,24 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as err:
         print(f"touchdown: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:  # Ctrl-C: one line, not a traceback out of JAX
+        print(f"touchdown: interrupted{_resume_hint(args)}", file=sys.stderr)
+        return 130  # the shell's status for a process stopped by SIGINT
     print(text)
     return 0
+
+
+def _resume_hint(args) -> str:
+    """What an interrupted dataset command leaves: its whole parts, and how to continue."""
+    if not (hasattr(args, "resume") and getattr(args, "out", None)):
+        return ""
+    from pathlib import Path
+
+    parts = len(list(Path(args.out).glob("part-*.parquet")))
+    return (
+        f"; {parts} whole part(s) are in {args.out}: rerun the same command with --resume "
+        "to run only the rest"
+    )
 
 
 if __name__ == "__main__":
