@@ -6,6 +6,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
 import pytest
 
 import touchdown as td
@@ -43,6 +45,12 @@ def test_sweep_figures_have_labelled_axes_and_files(tiny_sweep, tmp_path):
     first = figure.axes[0]
     assert first.get_xlabel() == "ground speed [m/s]" and first.get_ylabel() == "sink rate [m/s]"
     assert any("[°C]" in ax.get_ylabel() for ax in figure.axes)  # the colour bar
+    # the ok rows vary in nothing else: nothing is averaged; over all rows, thermal_every is
+    assert first.get_title() == ""
+    everything = frame.assign(ok=True, peak_temp_c=frame["peak_temp_c"].fillna(0.0))
+    averaged = plot.map_figure(everything, "speed", "sink_rate", ["peak_temp_c"])[0]
+    title = averaged.axes[0].get_title()
+    assert title == "mean over numerics.thermal_every in [20, 400] (2 values)"
     paths = plot.save(figure, tmp_path / "maps")
     assert [p.suffix for p in paths] == [".png", ".svg"] and all(
         p.stat().st_size > 0 for p in paths
@@ -63,6 +71,38 @@ def test_plot_command_counts_the_rows_it_left_out(tiny_sweep, tmp_path, capsys):
     assert (tmp_path / "figs" / "peak_temp_and_wear_map.png").is_file()
     assert (tmp_path / "figs" / "peak_temp_distribution.svg").is_file()
     assert main(["plot", str(tmp_path / "absent"), "--out", str(tmp_path)]) == 2
+
+
+def test_plot_where_keeps_one_slice_and_a_value_it_lacks_is_one_line(tiny_sweep, tmp_path, capsys):
+    from touchdown.cli import main
+
+    frame = td.read_dataset(tiny_sweep)
+    assert set(plot.select(frame, {"sink_rate": "1"})["sink_rate"]) == {1.0}
+    assert len(plot.select(frame, {"sink_rate": 3.0000001, "speed": "60"})) == 2
+    args = ["plot", str(tiny_sweep), "--out", str(tmp_path / "figs")]
+    assert main([*args, "--where", "sink_rate=1"]) == 0
+    assert (tmp_path / "figs" / "peak_temp_and_wear_map.png").is_file()
+    capsys.readouterr()
+    for where, words in [
+        ("sink_rate=2", ["sink_rate = '2' matches no rows", "holds 1, 3"]),
+        ("colour=red", ["no column 'colour'"]),
+        ("sink_rate", ["must be NAME=VALUE"]),
+    ]:
+        assert main([*args, "--where", where]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1 and all(w in err for w in words), err
+
+
+def test_prespin_map_shows_the_largest_minimum_over_other_inputs_and_blanks_unsolved_cells():
+    grid = [(v, s, c) for c in ("cold", "hot") for s in (1.0, 3.0) for v in (60.0, 90.0)]
+    frame = pd.DataFrame(grid, columns=["speed", "sink_rate", "case"])
+    frame["min_prespin"] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.1, 0.2, 1.0]
+    frame["ok"] = [True] * 7 + [False]  # the hot day at (90 m/s, 3 m/s) is unreachable
+    figure, left_out = plot.prespin_figure(frame)
+    shown = np.ma.filled(figure.axes[0].collections[0].get_array(), np.nan).reshape(2, 2)
+    assert left_out == 1
+    np.testing.assert_array_equal(shown, [[0.5, 0.2], [0.3, np.nan]])  # rows: sink 1, 3
+    assert "largest over cases cold, hot" in figure.axes[0].get_title()
 
 
 @pytest.mark.slow

@@ -361,15 +361,24 @@ def build_parser() -> argparse.ArgumentParser:
     plot = sub.add_parser(
         "plot",
         help="figures (PNG and SVG) of a sweep or pre-spin dataset",
-        description="Heat maps of peak temperature and wear over two inputs (others averaged) "
-        "with the 200 degC contour and the peak-temperature distribution, or the minimum "
-        "pre-spin map of a `touchdown prespin` dataset. Rows that are not ok are left out and "
-        "counted.",
+        description="Heat maps of peak temperature and wear over two inputs (others averaged, "
+        "and named in the title) with the 200 degC contour and the peak-temperature "
+        "distribution, or the minimum pre-spin map of a `touchdown prespin` dataset (the "
+        "largest over other inputs). --where plots one slice. Rows that are not ok are left "
+        "out and counted.",
     )
     plot.add_argument("directory", help="dataset directory (part-*.parquet)")
     plot.add_argument("--out", required=True, metavar="FIGDIR", help="folder for the figures")
     plot.add_argument("--x", help="input on the x axis (default: the most varied)")
     plot.add_argument("--y", help="input on the y axis (default: the second most varied)")
+    plot.add_argument(
+        "--where",
+        action="append",
+        default=[],
+        metavar="NAME=VALUE",
+        help="plot only the rows with this value (repeatable), e.g. prespin=0 for the static "
+        "wheel of the default sweep",
+    )
     params = sub.add_parser("params", help="list every parameter with unit, default and range")
     params.add_argument(
         "--format",
@@ -814,6 +823,16 @@ def _turbine(args) -> str:
     return _solver_dataset(args, spec, evaluate_chunk, f"turbine {json.dumps(options)}")
 
 
+def _where(items: list[str]) -> dict[str, str]:
+    where = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        if not sep or not name.strip():
+            raise InputError(f"--where {item!r}: must be NAME=VALUE, e.g. prespin=0")
+        where[name.strip()] = value.strip()
+    return where
+
+
 def _plot(args) -> str:
     from pathlib import Path
 
@@ -822,7 +841,9 @@ def _plot(args) -> str:
     if not Path(args.directory).is_dir():
         raise InputError(f"directory {args.directory!r} does not exist")
     try:
-        written, left_out = plot_dataset(args.directory, args.out, args.x, args.y)
+        written, left_out = plot_dataset(
+            args.directory, args.out, args.x, args.y, _where(args.where)
+        )
     except (ValueError, KeyError) as err:
         raise InputError(str(err)) from None
     lines = [f"wrote {p}" for p in written]

@@ -5,8 +5,10 @@ robust-design trade-off, the approach-phase rotor. Every axis names its quantity
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import textwrap
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -122,8 +124,8 @@ def _usable(frame: pd.DataFrame, metric: str) -> tuple[pd.DataFrame, int]:
 
 
 def map_figure(frame: pd.DataFrame, x: str, y: str, metrics: Sequence[str], t_crit: float = 200.0):
-    """Heat maps of ``metrics`` over two axes of a sweep (other axes averaged), the t_crit
-    contour drawn on temperatures. Returns (figure, rows left out)."""
+    """Heat maps of ``metrics`` over two axes of a sweep (other axes averaged, and named in the
+    panel's title), the t_crit contour drawn on temperatures. Returns (figure, rows left out)."""
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4.2), squeeze=False)
     left_out = 0
@@ -141,8 +143,33 @@ def map_figure(frame: pd.DataFrame, x: str, y: str, metrics: Sequence[str], t_cr
                 ax.clabel(contour, fmt=f"{t_crit:g} °C")
         ax.set_xlabel(label(x))
         ax.set_ylabel(label(y))
+        # a cell is the mean over the other axes: a contour of it is no single landing's boundary
+        over = _varying(usable, (x, y))
+        ax.set_title(textwrap.fill("mean over " + over, 70) if over else "")
     fig.tight_layout()
     return fig, left_out
+
+
+def _varying(frame: pd.DataFrame, shown: Sequence[str]) -> str:
+    """The named cases, inputs and set parameters that vary in ``frame`` beside the ``shown``
+    axes, as text ('' when none does): what one cell of a map over ``shown`` aggregates."""
+    from touchdown.params import INPUT_NAMES
+
+    parts = []
+    if "case" in frame and frame["case"].nunique() > 1:  # a sweep's named cases, by their labels
+        parts.append("cases " + ", ".join(map(str, frame["case"].unique())))
+    for name in frame.columns:
+        if name in shown or not (name in INPUT_NAMES or "." in name):
+            continue
+        values = frame[name].drop_duplicates()
+        if len(values) < 2:
+            continue
+        if pd.api.types.is_numeric_dtype(values):
+            span = f"[{values.min():g}, {values.max():g}]"
+            parts.append(f"{label(name)} in {span} ({len(values)} values)")
+        else:
+            parts.append(f"{label(name)} ({len(values)} values)")
+    return "; ".join(parts)
 
 
 def distribution_figure(frame: pd.DataFrame, metric: str = "peak_temp_c", t_crit: float = 200.0):
@@ -168,7 +195,10 @@ def distribution_figure(frame: pd.DataFrame, metric: str = "peak_temp_c", t_crit
 
 
 def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
-    """The minimum pre-spin map (one panel per pre-spin mode present)."""
+    """The minimum pre-spin map (one panel per pre-spin mode present). Where other axes vary, a
+    cell shows the largest minimum over them (the pre-spin that keeps every one of those landings
+    below t_crit), named in the title, and is blank where any of them is not solved
+    (unreachable or failed). Returns (figure, rows left out)."""
     modes = sorted(frame["tyre.prespin_mode"].unique()) if "tyre.prespin_mode" in frame else [None]
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(modes), figsize=(5.5 * len(modes), 4.2), squeeze=False)
@@ -177,11 +207,14 @@ def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
         part = frame if mode is None else frame[frame["tyre.prespin_mode"] == mode]
         usable, dropped = _usable(part, "min_prespin")
         left_out += dropped
-        grid = usable.pivot_table(index=y, columns=x, values="min_prespin", aggfunc="mean")
+        solved = part.assign(_solved=part.index.isin(usable.index))
+        everywhere = solved.pivot_table(index=y, columns=x, values="_solved", aggfunc="all")
+        grid = usable.pivot_table(index=y, columns=x, values="min_prespin", aggfunc="max")
+        grid = grid.reindex_like(everywhere).where(everywhere.astype(bool))
         mesh = ax.pcolormesh(
             grid.columns.to_numpy(dtype=float),
             grid.index.to_numpy(dtype=float),
-            grid.to_numpy(),
+            grid.to_numpy(dtype=float),
             shading="nearest",
             cmap="magma_r",
             vmin=0.0,
@@ -189,10 +222,11 @@ def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
         fig.colorbar(mesh, ax=ax, label=label("min_prespin"))
         ax.set_xlabel(label(x))
         ax.set_ylabel(label(y))
+        title = {"whole": "pre-spin of the whole wheel", "rim_only": "pre-spin of the rim only"}
+        over = _varying(part, (x, y))
         ax.set_title(
-            {"whole": "pre-spin of the whole wheel", "rim_only": "pre-spin of the rim only"}.get(
-                mode, f"pre-spin mode: {mode}"
-            )
+            title.get(mode, f"pre-spin mode: {mode}")
+            + ("\n" + textwrap.fill("largest over " + over, 70) if over else "")
         )
     fig.tight_layout()
     return fig, left_out
@@ -241,34 +275,74 @@ def turbine_figure(curves: pd.DataFrame, history: dict, labels: Sequence[str],
     return fig
 
 
+def select(frame: pd.DataFrame, where: Mapping[str, Any]) -> pd.DataFrame:
+    """The rows whose column ``name`` equals ``value`` for every item of ``where``: numbers to
+    within 1e-5 relative (a grid's 1/15 is found as 0.0666667, the six digits the error message
+    shows), text exactly.
+
+    Raises ValueError naming the column and the values it holds when nothing matches."""
+    for name, value in where.items():
+        if name not in frame:
+            raise ValueError(f"--where: no column {name!r} in the dataset")
+        column = frame[name]
+        if pd.api.types.is_numeric_dtype(column):
+            try:
+                number = float(value)
+            except ValueError:
+                raise ValueError(f"--where: {name} = {value!r} is not a number") from None
+            keep = np.isclose(column.to_numpy(dtype=float), number, rtol=1e-5, atol=1e-12)
+        else:
+            keep = column.astype(str).to_numpy() == str(value)
+        if not keep.any():
+            held = sorted(column.drop_duplicates().tolist(), key=str)
+            shown = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in held[:12])
+            more = f", ... ({len(held)} in all)" if len(held) > 12 else ""
+            raise ValueError(
+                f"--where: {name} = {value!r} matches no rows: the dataset holds {shown}{more}"
+            )
+        frame = frame[keep]
+    return frame
+
+
 def plot_dataset(
-    directory: str | Path, out: str | Path, x: str | None = None, y: str | None = None
+    directory: str | Path,
+    out: str | Path,
+    x: str | None = None,
+    y: str | None = None,
+    where: Mapping[str, Any] | None = None,
 ):
     """Figures for a sweep or pre-spin dataset directory; returns (written paths, rows left out).
 
     Sweeps: maps of peak temperature and wear over ``x`` × ``y`` (default: the two inputs with
     the most distinct values) and the peak-temperature distribution. Pre-spin datasets: the map.
+    ``where`` keeps the rows of one slice first (:func:`select`), e.g. ``{"prespin": 0}``.
     """
     from touchdown.sweep import read_dataset
 
     frame = read_dataset(directory)
     if frame.empty:
         raise ValueError(f"{directory}: no part-*.parquet files")
+    frame = select(frame, where or {})
     inputs = [c for c in ("speed", "sink_rate", "prespin", "mu", "t_runway") if c in frame]
     varying = sorted(inputs, key=lambda c: -frame[c].nunique())
     x = x or varying[0]
     y = y or (varying[1] if len(varying) > 1 else varying[0])
     out = Path(out)
-    written: list[Path] = []
+    sliced = ", ".join(f"{name} = {value}" for name, value in (where or {}).items())
+
+    def saved(fig, name):
+        if sliced:  # a figure read on its own says which slice it is
+            fig.suptitle(f"rows with {sliced}")
+            fig.tight_layout()
+        return save(fig, out / name)
+
     if "min_prespin" in frame:
         fig, left_out = prespin_figure(frame, x, y)
-        written += save(fig, out / "min_prespin_map")
-        return written, left_out
+        return saved(fig, "min_prespin_map"), left_out
     fig, left_out = map_figure(frame, x, y, ["peak_temp_c", "wear_g"])
-    written += save(fig, out / "peak_temp_and_wear_map")
+    written = saved(fig, "peak_temp_and_wear_map")
     fig, _ = distribution_figure(frame)
-    written += save(fig, out / "peak_temp_distribution")
-    return written, left_out
+    return written + saved(fig, "peak_temp_distribution"), left_out
 
 
 __all__ = [
@@ -278,6 +352,7 @@ __all__ = [
     "plot_dataset",
     "prespin_figure",
     "save",
+    "select",
     "tradeoff_figure",
     "tread_figure",
 ]
