@@ -119,8 +119,12 @@ def tread_figure(history: dict, title: str = ""):
 
 
 def _usable(frame: pd.DataFrame, metric: str) -> tuple[pd.DataFrame, int]:
-    ok = frame["ok"].astype(bool) & np.isfinite(frame[metric].astype(float))
+    ok = _solved(frame, metric)
     return frame[ok], int((~ok).sum())
+
+
+def _solved(frame: pd.DataFrame, metric: str) -> pd.Series:
+    return frame["ok"].astype(bool) & np.isfinite(frame[metric].astype(float))
 
 
 def map_figure(frame: pd.DataFrame, x: str, y: str, metrics: Sequence[str], t_crit: float = 200.0):
@@ -207,7 +211,7 @@ def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
         part = frame if mode is None else frame[frame["tyre.prespin_mode"] == mode]
         usable, dropped = _usable(part, "min_prespin")
         left_out += dropped
-        solved = part.assign(_solved=part.index.isin(usable.index))
+        solved = part.assign(_solved=_solved(part, "min_prespin"))
         everywhere = solved.pivot_table(index=y, columns=x, values="_solved", aggfunc="all")
         grid = usable.pivot_table(index=y, columns=x, values="min_prespin", aggfunc="max")
         grid = grid.reindex_like(everywhere).where(everywhere.astype(bool))
