@@ -172,6 +172,26 @@ def test_two_devices_give_the_numbers_of_one(small):
     for name in td.METRICS:
         np.testing.assert_allclose(whole[name], pieces[name], rtol=1e-12, atol=1e-12)
 
+    # all at once is one vmap: its loops are one scenario's, with no loop over the rows
+    # (lax.map(batch_size=None) would scan them one by one, the accelerators' default)
+    def loop_lengths(function, *args):
+        def walk(jaxpr):
+            for eqn in jaxpr.eqns:
+                if eqn.primitive.name == "scan":
+                    yield eqn.params["length"]
+                for value in eqn.params.values():  # inner jaxprs: loop bodies, branches, jit
+                    for inner in value if isinstance(value, (tuple, list)) else (value,):
+                        inner = getattr(inner, "jaxpr", inner)
+                        if hasattr(inner, "eqns"):
+                            yield from walk(inner)
+
+        return sorted(walk(jax.make_jaxpr(function)(*args).jaxpr))
+
+    first = jax.tree.map(lambda x: x[0], params)
+    alone = loop_lengths(lambda p: td.simulate_scenario(p, config), first)
+    assert loop_lengths(td.batched_kernel(config, devices=1, sub_batch=None), params) == alone
+    assert 3 in loop_lengths(td.batched_kernel(config, devices=1, sub_batch=2), params)
+
 
 def test_cpu_sub_batches_hold_half_a_megabyte_of_field_between_8_and_64_rows():
     def rows(n_theta, n_z, dtype):

@@ -143,8 +143,9 @@ def batched_kernel(
 
     The rows are split evenly over the first ``devices`` local devices (None: all; the batch is
     padded inside to a multiple of their number), and each device runs its share in sub-batches
-    of ``sub_batch`` rows (``lax.map``; None: all at once; -1: :func:`cpu_sub_batch` rows on a
-    CPU, all at once on an accelerator). Neither choice changes the numbers.
+    of ``sub_batch`` rows (``lax.map`` over vmapped sub-batches; None: all at once, one vmap;
+    -1: :func:`cpu_sub_batch` rows on a CPU, all at once on an accelerator). Neither choice
+    changes the numbers.
 
     ``differentiate`` names the metrics whose derivatives the caller takes (None: every output);
     the other outputs are then constants to JAX's transformations, and their tangents are not
@@ -169,6 +170,8 @@ def _batched_kernel(config, history_every, devices, sub_batch, differentiate):
 
     def per_device(params: Params):
         size = sub_batch
+        if size is None:  # not lax.map's batch_size=None, which runs the rows one by one
+            return jax.vmap(one)(params)
         if size == -1:  # sized by the field's bytes, so by the dtype traced here
             size = cpu_sub_batch(config, jnp.result_type(params.landing.speed))
         return jax.lax.map(one, params, batch_size=size)
