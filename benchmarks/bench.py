@@ -10,9 +10,9 @@ pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal),
 (the jvp's mechanics and field parts, at two sub-batch sizes), ``limit`` (memory
 bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling`` (one vs all
 local devices), ``breakdown`` (the same rows on a tiny and on larger grids: mechanics against
-field), ``prespin`` (the minimum-pre-spin solver), ``turbine`` (approach spin-ups and
-the rotor sizing solver). Every timing blocks on
-the result; compile time is measured by lowering and compiling ahead of time.
+field), ``sub_batches`` (rows/s against each device's sub-batch size), ``prespin`` (the
+minimum-pre-spin solver), ``turbine`` (approach spin-ups and the rotor sizing solver). Every
+timing blocks on the result; compile time is measured by lowering and compiling ahead of time.
 
 The rows are the default (calibrated) preset's, except where the NumPy reference runs: it covers
 the rigid wheel, so that comparison runs the physical-estimate preset ``b747-400`` on both sides.
@@ -36,7 +36,9 @@ from pathlib import Path
 
 import jax
 
-ALL_SECTIONS = "throughput,reference,derivatives,jvp_split,limit,scaling,breakdown,prespin,turbine"
+ALL_SECTIONS = (
+    "throughput,reference,derivatives,jvp_split,limit,scaling,breakdown,sub_batches,prespin,turbine"
+)
 
 
 def _parse() -> argparse.Namespace:
@@ -49,6 +51,11 @@ def _parse() -> argparse.Namespace:
     )
     p.add_argument("--repeats", type=int, default=3, help="best of this many timed runs")
     p.add_argument("--reference-rows", type=int, default=3, help="rows run by the NumPy reference")
+    p.add_argument(
+        "--sub-batches",
+        default="16,32,64,128,all",
+        help="per-device sub-batch sizes for the sub_batches section (all: one vmap)",
+    )
     p.add_argument("--out", help="JSON file for the results")
     return p.parse_args()
 
@@ -302,9 +309,9 @@ def jvp_split(args) -> list[dict]:
     grid: the field and its tangent fit the L2 together); the field's part is the difference of
     the two grids. The eight runs alternate, best of >= 5."""
     grids = {"whole": "default 256 x 16", "mechanics": "tiny 8 x 2 (mechanics)"}
-    sub_batches = (64, 32)
+    sizes = (64, 32)
     runs = {}
-    for sub_batch in sub_batches:
+    for sub_batch in sizes:
         for part, grid in grids.items():
             primal, jvp, params = _compiled_derivative(
                 "float32", 512, "jvp", BREAKDOWN_GRIDS[grid], sub_batch
@@ -313,7 +320,7 @@ def jvp_split(args) -> list[dict]:
             runs[sub_batch, part, "jvp"] = lambda f=jvp, p=params: f(p)
     t = _best_alternated(runs, max(args.repeats, 5))
     rows = []
-    for sub_batch in sub_batches:
+    for sub_batch in sizes:
         row = {"sub_batch": sub_batch}
         for part in grids:
             row[f"{part}_primal_s"] = round(t[sub_batch, part, "primal"], 3)
@@ -461,6 +468,42 @@ def breakdown(args) -> list[dict]:
     return rows
 
 
+def sub_batches(args) -> list[dict]:
+    """Rows/s of the largest ``--sizes`` batch with each device's rows in sub-batches of each
+    ``--sub-batches`` size (``all``: the device's rows in one vmap), per precision, alternating,
+    beside the size the kernel picks itself (``cpu_sub_batch`` on a CPU, ``all`` elsewhere):
+    the rule, measured on the machine at hand."""
+    n = max(int(s) for s in args.sizes.split(","))
+    used = local_devices(args.devices)
+    table = td.build_table(envelope(n))
+    config = _config(table)
+    rows = []
+    for precision in args.precisions.split(","):
+        dtype = jnp_dtype(precision)
+        params = jax.device_put(params_batch(table, dtype), _row_sharding(used))
+        runs = {}
+        for text in args.sub_batches.split(","):
+            kernel = batched_kernel(
+                config, devices=args.devices, sub_batch=None if text == "all" else int(text)
+            )
+            compiled = jax.jit(kernel).lower(params).compile()
+            jax.block_until_ready(compiled(params))
+            runs[text] = lambda c=compiled, p=params: c(p)
+        t = _best_alternated(runs, max(args.repeats, 2))
+        picked = cpu_sub_batch(config, dtype) if used[0].platform == "cpu" else "all"
+        rows.append(
+            {
+                "precision": precision,
+                "batch": n,
+                "devices": len(used),
+                "picked_sub_batch": picked,
+                **{f"rows_per_s_at_{k}": round(n / v, 1) for k, v in t.items()},
+            }
+        )
+        print(json.dumps(rows[-1]), flush=True)
+    return rows
+
+
 def prespin(args) -> dict:
     if not hasattr(td, "min_prespin"):
         out = {"skipped": "touchdown.min_prespin does not exist yet (issue 7)"}
@@ -531,6 +574,7 @@ def main() -> None:
         "limit": limit,
         "scaling": scaling,
         "breakdown": breakdown,
+        "sub_batches": sub_batches,
         "prespin": prespin,
         "turbine": turbine,
     }

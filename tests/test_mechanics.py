@@ -193,14 +193,14 @@ def test_two_devices_give_the_numbers_of_one(small):
     assert 3 in loop_lengths(td.batched_kernel(config, devices=1, sub_batch=2), params)
 
 
-def test_cpu_sub_batches_hold_half_a_megabyte_of_field_between_8_and_64_rows():
-    def rows(n_theta, n_z, dtype):
+def test_cpu_sub_batches_hold_the_field_bytes_in_powers_of_two_from_8_to_64_rows():
+    def rows(n_theta, n_z, dtype, field_bytes=td.batch.CPU_FIELD_BYTES_IN_L2):
         config = td.batch.config_from_flat(
             td.build_table([{}], overrides={"numerics.n_theta": n_theta, "numerics.n_z": n_z})
             .iloc[0][list(td.batch.STATIC_NAMES)]
             .to_dict()
         )
-        return td.batch.cpu_sub_batch(config, dtype)
+        return td.batch.cpu_sub_batch(config, dtype, field_bytes)
 
     assert rows(256, 16, jnp.float32) == 32  # 16 KiB a row
     assert rows(256, 16, jnp.float64) == 16
@@ -208,6 +208,25 @@ def test_cpu_sub_batches_hold_half_a_megabyte_of_field_between_8_and_64_rows():
     assert rows(384, 16, jnp.float32) == 16  # 24 KiB a row: 21 rows fit, the power of two below
     assert rows(8, 2, jnp.float32) == 64  # the cap
     assert rows(8192, 16, jnp.float64) == 8  # the floor (1 MiB a row)
+    in_l3 = td.batch.CPU_FIELD_BYTES_IN_L3
+    assert rows(256, 16, jnp.float32, in_l3) == 64 and rows(256, 16, jnp.float64, in_l3) == 32
+
+
+@pytest.mark.parametrize(
+    ("l2", "field_bytes"),
+    [("2048K", 2**19), ("2M", 2**19), ("1280K", 2**20), ("512K", 2**20), (None, 2**19)],
+)
+def test_cpu_field_bytes_follow_the_l2_cache_that_sysfs_reports(tmp_path, l2, field_bytes):
+    caches = [("1", "Data", "48K"), ("1", "Instruction", "32K"), ("3", "Unified", "32768K")]
+    if l2 is not None:
+        caches.insert(2, ("2", "Unified", l2))
+    for i, (level, kind, size) in enumerate(caches):
+        index = tmp_path / f"index{i}"
+        index.mkdir()
+        for name, text in (("level", level), ("type", kind), ("size", size)):
+            (index / name).write_text(text + "\n")
+    assert td.batch.cpu_field_bytes(tmp_path) == field_bytes
+    assert td.batch.cpu_field_bytes(tmp_path / "absent") == td.batch.CPU_FIELD_BYTES_IN_L2
 
 
 def test_the_small_loop_option_joins_xla_flags_once_and_a_users_own_options_stand():

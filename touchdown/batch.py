@@ -65,19 +65,54 @@ def resolve_dtype(precision: str | None):
     return jnp.dtype(precision)
 
 
-#: tread-field bytes of one device's sub-batch on a CPU: the field, its update and a jvp's tangents
-#: then stay in a core's L2 cache (2 MB on this project's machine; benchmarks/README.md)
-CPU_FIELD_BYTES = 2**19
+#: tread-field bytes of one device's sub-batch on a CPU whose core's L2 cache holds four of them
+#: (the field, its update and a jvp's two): they stay there (a Xeon with 2 MiB of L2)
+CPU_FIELD_BYTES_IN_L2 = 2**19
+#: ... and on one whose L2 holds fewer: the fields live in L3 anyway, and larger sub-batches spread
+#: each step's fixed costs over more rows (an AMD EPYC with 512 KiB of L2; benchmarks/README.md)
+CPU_FIELD_BYTES_IN_L3 = 2**20
 
 
-def cpu_sub_batch(config: Config, dtype) -> int:
+def cpu_field_bytes(cache_dir: str | Path = "/sys/devices/system/cpu/cpu0/cache") -> int:
+    """Tread-field bytes per CPU sub-batch for this machine, by its L2 cache as Linux reports it:
+    :data:`CPU_FIELD_BYTES_IN_L2` where the L2 holds four such fields or where the size is not
+    reported, else :data:`CPU_FIELD_BYTES_IN_L3`."""
+    l2 = _l2_bytes(Path(cache_dir))
+    if l2 is None or l2 >= 4 * CPU_FIELD_BYTES_IN_L2:
+        return CPU_FIELD_BYTES_IN_L2
+    return CPU_FIELD_BYTES_IN_L3
+
+
+def _l2_bytes(cache_dir: Path) -> int | None:
+    """One core's level-2 data cache [bytes] from sysfs (``index*/level``, ``type``, ``size`` as
+    "2048K"), or None where it is not there."""
+    for index in sorted(cache_dir.glob("index*")):
+        try:
+            if (index / "level").read_text().strip() != "2":
+                continue
+            if (index / "type").read_text().strip() == "Instruction":
+                continue
+            size = (index / "size").read_text().strip().upper()
+        except OSError:
+            continue
+        digits, unit = (size[:-1], size[-1]) if size[-1:] in "KMG" else (size, "")
+        if digits.isdigit():
+            return int(digits) * {"K": 2**10, "M": 2**20, "G": 2**30, "": 1}[unit]
+    return None
+
+
+def cpu_sub_batch(config: Config, dtype, field_bytes: int | None = None) -> int:
     """Rows per sub-batch on a CPU device: the power of two, from 8 to 64, whose tread fields
-    fill :data:`CPU_FIELD_BYTES` (32 rows of the default 256 x 16 grid in float32, 16 in
-    float64). The cap keeps grids whose field costs nothing from taking thousands of rows, and
-    the mechanical sub-step loop well inside :data:`SMALL_LOOP_BYTES`."""
+    fill ``field_bytes`` (None: :func:`cpu_field_bytes`; with 512 KiB, 32 rows of the default
+    256 x 16 grid in float32 and 16 in float64; with 1 MiB, 64 and 32). The cap keeps grids whose
+    field costs nothing from taking thousands of rows, and the mechanical sub-step loop well
+    inside :data:`SMALL_LOOP_BYTES`."""
     row_bytes = config.n_theta * config.n_z * jnp.dtype(dtype).itemsize
-    rows = max(CPU_FIELD_BYTES // row_bytes, 1)
+    rows = max((field_bytes or _MACHINE_FIELD_BYTES()) // row_bytes, 1)
     return min(max(1 << (rows.bit_length() - 1), 8), 64)
+
+
+_MACHINE_FIELD_BYTES = functools.cache(cpu_field_bytes)  # read sysfs once per process
 
 
 #: XLA:CPU compiles a while loop whose buffers total fewer bytes than this into one kernel,
