@@ -18,6 +18,7 @@ print("jax", jax.__version__, "devices:", jax.devices())
 assert jax.devices()[0].platform == "gpu", "no GPU visible to JAX"
 PY
 timeout 280 python3 benchmarks/bench.py \
-  --only throughput,derivatives,limit,scaling,prespin,turbine \
+  --only throughput,derivatives,limit,scaling,prespin,turbine,sub_batches \
   --sizes 1,512,4096,16384,65536 --precisions float32,float64 --repeats 2 \
+  --sub-batches 4096,16384,all \
   --out "benchmarks/results/$(date +%F)-gpu.json"
