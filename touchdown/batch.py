@@ -73,6 +73,7 @@ CPU_FIELD_BYTES_IN_L2 = 2**19
 CPU_FIELD_BYTES_IN_L3 = 2**20
 
 
+@functools.cache  # sysfs is read once per process
 def cpu_field_bytes(cache_dir: str | Path = "/sys/devices/system/cpu/cpu0/cache") -> int:
     """Tread-field bytes per CPU sub-batch for this machine, by its L2 cache as Linux reports it:
     :data:`CPU_FIELD_BYTES_IN_L2` where the L2 holds four such fields or where the size is not
@@ -108,11 +109,8 @@ def cpu_sub_batch(config: Config, dtype, field_bytes: int | None = None) -> int:
     field costs nothing from taking thousands of rows, and the mechanical sub-step loop well
     inside :data:`SMALL_LOOP_BYTES`."""
     row_bytes = config.n_theta * config.n_z * jnp.dtype(dtype).itemsize
-    rows = max((field_bytes or _MACHINE_FIELD_BYTES()) // row_bytes, 1)
+    rows = max((field_bytes or cpu_field_bytes()) // row_bytes, 1)
     return min(max(1 << (rows.bit_length() - 1), 8), 64)
-
-
-_MACHINE_FIELD_BYTES = functools.cache(cpu_field_bytes)  # read sysfs once per process
 
 
 #: XLA:CPU compiles a while loop whose buffers total fewer bytes than this into one kernel,
