@@ -298,7 +298,7 @@ def select(frame: pd.DataFrame, where: Mapping[str, Any]) -> pd.DataFrame:
         else:
             keep = column.astype(str).to_numpy() == str(value)
         if not keep.any():
-            held = sorted(column.drop_duplicates().tolist(), key=str)
+            held = column.drop_duplicates().sort_values().tolist()  # numbers in numeric order
             shown = ", ".join(f"{v:g}" if isinstance(v, float) else str(v) for v in held[:12])
             more = f", ... ({len(held)} in all)" if len(held) > 12 else ""
             raise ValueError(
