@@ -38,6 +38,7 @@ def run_cli(*args):
         (["--speed", "60,70", "--prespin", "0,0.5,1"], ["speed has 2", "prespin has 3"]),
         (["--set", "numerics.thermal_every=200"], ["unstable", "must be <="]),
         (["--precision", "float16"], ["precision", "float16"]),
+        (["--set", "numerics.n_theta=inf"], ["numerics.n_theta", "inf", "[8, 8192]"]),
     ],
 )
 def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):

@@ -61,7 +61,7 @@ class Spec:
                 return f"{self.name} = {value!r} is not a number: must be {allowed}"
         if math.isnan(value):
             return f"{self.name} = nan is not allowed: must be {allowed}"
-        if self.integer and value != int(value):
+        if self.integer and math.isfinite(value) and value != int(value):
             return f"{self.name} = {value!r} is not an integer: must be {allowed}"
         below = value <= self.lo if self.lo_open else value < self.lo
         above = value >= self.hi if self.hi_open else value > self.hi
