@@ -52,6 +52,38 @@ def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):
         assert word in lines[0], (word, lines[0])
 
 
+@pytest.mark.parametrize(
+    "name, values",
+    [
+        ("speed", [150.0, 60.0, 0.0, 200.0]),
+        ("speed", [60, "abc", -1]),
+        ("speed", [60.0, "70", True]),
+        ("numerics.n_theta", [8, 8192, 64.5, 7]),
+        ("numerics.n_theta", [64, float("inf")]),
+        ("prespin", [0.5, float("nan")]),
+        ("friction.model", ["constant", 3, "coulomb"]),
+        ("surface", ["ice", "snow", "tarmac"]),
+    ],
+)
+def test_a_tables_first_bad_row_gets_the_single_value_checks_message(name, values):
+    # the table checks whole columns at once; each value checked alone is the reference
+    from touchdown.scenarios import check_value
+
+    expected = None
+    for i, value in enumerate(values):
+        try:
+            check_value(name, value)
+        except td.InputError as err:
+            expected = f"row {i}: {err}"
+            break
+    if expected is None:
+        assert len(td.build_table([{name: v} for v in values])) == len(values)
+        return
+    with pytest.raises(td.InputError) as err:
+        td.build_table([{name: v} for v in values])
+    assert str(err.value) == expected
+
+
 def test_parameter_file_errors_name_the_file_and_key(tmp_path):
     bad_type = tmp_path / "bad_type.toml"
     bad_type.write_text('[tyre]\ninertia = "heavy"\n')

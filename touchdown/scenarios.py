@@ -219,12 +219,13 @@ def build_table(
         if name in rows.columns:
             table[name] = rows[name].where(given[name], base[name]).to_numpy()
         else:
-            table[name] = [base[name]] * len(rows)
-    for i, surface in enumerate(table["surface"]):
-        check_value("surface", surface, f"row {i}: ")
+            table[name] = base[name]
+    _check_column("surface", table["surface"].to_numpy())
     derived = [n for n in SURFACE_DERIVED if n not in explicit]
     if derived:
-        implied = pd.DataFrame([surface_values(s) for s in table["surface"]], index=table.index)
+        codes, surfaces = pd.factorize(table["surface"])
+        implied = pd.DataFrame([surface_values(s) for s in surfaces]).iloc[codes]
+        implied.index = table.index
         for name in derived:
             own = given[name].to_numpy() if name in given.columns else False
             table[name] = np.where(own, table[name], implied[name])
@@ -234,11 +235,9 @@ def build_table(
         contact = (table["thermal.partition"] == "contact").to_numpy()
         table[sub_steps] = np.where(own | ~contact, table[sub_steps], CONTACT_THERMAL_EVERY)
     for name in TRACED_NAMES + STATIC_NAMES:
-        column = table[name]
-        for i, value in enumerate(column.to_numpy()):
-            check_value(name, _plain(value), f"row {i}: ")
+        _check_column(name, table[name].to_numpy())
         if REGISTRY[name][2].choices is None:
-            table[name] = column.astype(float)
+            table[name] = table[name].astype(float)
     _check_grid(table)
     table.attrs["set"] = sorted(explicit | set(rows.columns))
     return table
@@ -246,6 +245,36 @@ def build_table(
 
 def _plain(value: Any) -> Any:
     return value.item() if isinstance(value, np.generic) else value
+
+
+def _check_column(name: str, values: np.ndarray) -> None:
+    """:func:`check_value` on every row of one column, naming the first bad row.
+
+    Vectorised, because a million-row sweep must not spend minutes here: a column of numbers is
+    compared with its range in one pass, and anything else is checked once per distinct value.
+    The message comes from :func:`check_value` itself, so it is the one a single row gets.
+    """
+    bad = _bad_rows(REGISTRY[name][2] if name != "surface" else None, values)
+    for i in np.flatnonzero(bad):  # the mask may be wider than check_value (never narrower)
+        check_value(name, _plain(values[i]), f"row {i}: ")
+
+
+def _bad_rows(spec: Any, values: np.ndarray) -> np.ndarray:
+    if spec is not None and spec.choices is None and values.dtype.kind in "iuf":
+        x = values.astype(float)
+        with np.errstate(invalid="ignore"):
+            low = x <= spec.lo if spec.lo_open else x < spec.lo
+            high = x >= spec.hi if spec.hi_open else x > spec.hi
+            bad = np.isnan(x) | low | high
+            if spec.integer:
+                bad |= np.isfinite(x) & (x != np.trunc(x))
+        return bad
+    codes, distinct = pd.factorize(values, use_na_sentinel=False)
+    if spec is None:
+        flagged = [value not in SURFACES for value in distinct]
+    else:
+        flagged = [spec.check(_plain(value)) is not None for value in distinct]
+    return np.asarray(flagged, dtype=bool)[codes]
 
 
 def _check_grid(table: pd.DataFrame) -> None:
