@@ -422,7 +422,9 @@ def run_sweep(
     todo = [k for k in mine if f"part-{k:05d}.parquet" not in existing]
     base = {k: _json_safe(v) for k, v in table.iloc[0].items()}
     started = time.perf_counter()
-    done_rows = sum(min(chunk_size, len(design) - k * chunk_size) for k in mine if k not in todo)
+    done_rows = sum(
+        min(chunk_size, len(design) - k * chunk_size) for k in set(mine).difference(todo)
+    )
     total_rows = sum(min(chunk_size, len(design) - k * chunk_size) for k in mine)
     _progress(done_rows, total_rows, started, quiet)
     ran = 0
