@@ -198,6 +198,29 @@ def test_shard_union_equals_the_full_run(tmp_path):
     )
 
 
+def test_tables_resolved_a_block_at_a_time_give_the_whole_tables_dataset(tmp_path, monkeypatch):
+    import touchdown.sweep
+
+    spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
+    whole = tmp_path / "whole"
+    run_sweep(spec, whole, chunk_size=1, history=(4,), quiet=True)
+    monkeypatch.setattr(touchdown.sweep, "TABLE_ROWS", 2)  # blocks of 2 rows, then of 3 chunks
+    for chunk_size in (1, 3):
+        blocks = tmp_path / f"blocks_{chunk_size}"
+        run_sweep(spec, blocks, chunk_size=chunk_size, history=(4,), quiet=True)
+        expected = read_dataset(whole)
+        pd.testing.assert_frame_equal(read_dataset(blocks), expected)
+        history = td.read_history(blocks / "_history" / "case-000004.parquet")
+        np.testing.assert_array_equal(
+            history["wear_g"], td.read_history(whole / "_history" / "case-000004.parquet")["wear_g"]
+        )
+    # a bad row in a later block is named by its case id
+    bad = "chunk_size = 1\n" + SMALL_FIXED + "[axes.prespin]\nvalues = [0.0, 0.5]\n"
+    bad += "[axes.sink_rate]\nvalues = [1.0, 2.0, -1.0]\n"
+    with pytest.raises(td.InputError, match=r"row 2: sink_rate = -1.0 is out of range"):
+        load_spec(write(tmp_path, bad, "bad.toml"))
+
+
 def test_resume_refuses_a_changed_spec(tmp_path):
     out = tmp_path / "out"
     run_sweep(load_spec(write(tmp_path, GRID)), out, chunk_size=3, quiet=True)

@@ -181,6 +181,7 @@ def build_table(
     preset: str = "default",
     params: str | Path | Mapping[str, Any] | None = None,
     overrides: Mapping[str, Any] | None = None,
+    first_row: int = 0,
 ) -> pd.DataFrame:
     """Resolve every parameter of every row into one validated table.
 
@@ -191,6 +192,7 @@ def build_table(
         preset: name of a shipped preset (``default``).
         params: a TOML parameter file, or a mapping of dotted names.
         overrides: dotted name -> value applied to every row (the CLI's ``--set``).
+        first_row: the number error messages give the first row (a block of a longer design).
 
     Returns:
         DataFrame with one column per parameter name (traced, static and ``surface``) and a
@@ -220,7 +222,7 @@ def build_table(
             table[name] = rows[name].where(given[name], base[name]).to_numpy()
         else:
             table[name] = base[name]
-    _check_column("surface", table["surface"].to_numpy())
+    _check_column("surface", table["surface"].to_numpy(), first_row)
     derived = [n for n in SURFACE_DERIVED if n not in explicit]
     if derived:
         codes, surfaces = pd.factorize(table["surface"])
@@ -235,10 +237,10 @@ def build_table(
         contact = (table["thermal.partition"] == "contact").to_numpy()
         table[sub_steps] = np.where(own | ~contact, table[sub_steps], CONTACT_THERMAL_EVERY)
     for name in TRACED_NAMES + STATIC_NAMES:
-        _check_column(name, table[name].to_numpy())
+        _check_column(name, table[name].to_numpy(), first_row)
         if REGISTRY[name][2].choices is None:
             table[name] = table[name].astype(float)
-    _check_grid(table)
+    _check_grid(table, first_row)
     table.attrs["set"] = sorted(explicit | set(rows.columns))
     return table
 
@@ -247,7 +249,7 @@ def _plain(value: Any) -> Any:
     return value.item() if isinstance(value, np.generic) else value
 
 
-def _check_column(name: str, values: np.ndarray) -> None:
+def _check_column(name: str, values: np.ndarray, first_row: int) -> None:
     """:func:`check_value` on every row of one column, naming the first bad row.
 
     Vectorised, because a million-row sweep must not spend minutes here: a column of numbers is
@@ -256,7 +258,7 @@ def _check_column(name: str, values: np.ndarray) -> None:
     """
     bad = _bad_rows(REGISTRY[name][2] if name != "surface" else None, values)
     for i in np.flatnonzero(bad):  # the mask may be wider than check_value (never narrower)
-        check_value(name, _plain(values[i]), f"row {i}: ")
+        check_value(name, _plain(values[i]), f"row {first_row + i}: ")
 
 
 def _bad_rows(spec: Any, values: np.ndarray) -> np.ndarray:
@@ -277,7 +279,7 @@ def _bad_rows(spec: Any, values: np.ndarray) -> np.ndarray:
     return np.asarray(flagged, dtype=bool)[codes]
 
 
-def _check_grid(table: pd.DataFrame) -> None:
+def _check_grid(table: pd.DataFrame, first_row: int) -> None:
     """Grid-level consistency that no single range can say: whole step counts, a grid deep
     enough for the reported temperature."""
     for i, row in table[list(STATIC_NAMES)].drop_duplicates().iterrows():
@@ -285,20 +287,20 @@ def _check_grid(table: pd.DataFrame) -> None:
         n = config.t_end / config.dt_thermal
         if abs(n - round(n)) > 1e-6 * max(n, 1.0) or round(n) < 1:
             raise InputError(
-                f"row {i}: numerics.t_end = {config.t_end:g} s is not a whole number of thermal "
+                f"row {first_row + i}: numerics.t_end = {config.t_end:g} s is not a whole number of thermal "
                 f"steps (numerics.dt * numerics.thermal_every = {config.dt_thermal:g} s): "
                 "must be a positive multiple of it"
             )
         try:
             thermal.depth_cells(config.n_z, config.depth, config.dz0)
         except ValueError as err:
-            raise InputError(f"row {i}: {err}") from None
+            raise InputError(f"row {first_row + i}: {err}") from None
     too_shallow = table["thermal.report_depth"] > table["numerics.depth"]
     if too_shallow.any():
         i = int(np.flatnonzero(too_shallow)[0])
         depth, grid = table["thermal.report_depth"].iloc[i], table["numerics.depth"].iloc[i]
         raise InputError(
-            f"row {i}: thermal.report_depth = {depth:g} m is deeper than the grid: "
+            f"row {first_row + i}: thermal.report_depth = {depth:g} m is deeper than the grid: "
             f"must be <= numerics.depth = {grid:g} m"
         )
 

@@ -14,6 +14,8 @@ in this order (the last varies fastest):
 
 ``[fixed]`` sets parameters and model options for every row; ``name``, ``description``,
 ``precision`` and ``chunk_size`` are top-level keys. Every row is validated before anything runs.
+The design holds only its own columns; every row's full parameter table is resolved a block of
+:data:`TABLE_ROWS` rows at a time, so memory does not grow with the number of rows beyond that.
 
 Output: ``DIR/part-NNNNN.parquet`` per chunk of ``chunk_size`` rows (chunk k holds case ids
 [k C, (k + 1) C)), each written under a hidden temporary name and renamed into place, with
@@ -57,6 +59,8 @@ TOP_KEYS = {
 MANIFEST = "_manifest.json"
 CSV_NAME = "_all.csv"
 HISTORY_DIR = "_history"
+#: rows resolved into one parameter table at a time (whole chunks): bounds a sweep's memory
+TABLE_ROWS = 65_536
 #: columns of [[cases]] carried into the output as labels, not parameters
 LABELS = ("case",)
 DISTRIBUTIONS = {
@@ -151,7 +155,7 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
         chunk_size=chunk_size,
     )
     try:  # validate every row now, naming the file
-        build_table(_parameters(spec.design()), overrides=fixed)
+        _DesignTables(spec.design(), chunk_size, overrides=fixed).check()
     except InputError as err:
         raise InputError(f"{where}{err}") from None
     return spec
@@ -385,8 +389,8 @@ def run_sweep(
     dtype = resolve_dtype(precision)
     device = _device_kind(devices)  # checks `devices` before any work
     design = spec.design()
-    table = build_table(_parameters(design), preset=preset, params=params, overrides=spec.fixed)
-    unstable = unstable_rows(table)
+    tables = _DesignTables(design, chunk_size, preset=preset, params=params, overrides=spec.fixed)
+    tables.check()
     for case in history:
         if isinstance(case, bool) or not isinstance(case, (int, np.integer)):
             raise InputError(f"--history: case id {case!r} is not an integer")
@@ -420,7 +424,7 @@ def run_sweep(
             "or settings (spec hash differs): choose another directory or remove the old parts"
         )
     todo = [k for k in mine if f"part-{k:05d}.parquet" not in existing]
-    base = {k: _json_safe(v) for k, v in table.iloc[0].items()}
+    base = {k: _json_safe(v) for k, v in tables.rows(slice(0, 1)).iloc[0].items()}
     started = time.perf_counter()
     done_rows = sum(
         min(chunk_size, len(design) - k * chunk_size) for k in set(mine).difference(todo)
@@ -430,15 +434,13 @@ def run_sweep(
     ran = 0
     for k in todo:
         rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
-        chunk = table.iloc[rows].reset_index(drop=True)
-        chunk.attrs = table.attrs
+        chunk = tables.rows(rows)
+        skip = unstable_rows(chunk)
         if evaluate is None:
-            results = run_table(
-                chunk, dtype=dtype, chunk_size=chunk_size, skip=unstable[rows], devices=devices
-            )
+            results = run_table(chunk, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices)
             frame = results_frame(chunk, results)
         else:
-            frame = evaluate(chunk, unstable[rows], dtype)
+            frame = evaluate(chunk, skip, dtype)
         # an evaluator may return several rows per case (e.g. one per pre-spin mode), in blocks
         repeat = len(frame) // (rows.stop - rows.start)
         ids = np.arange(rows.start, rows.stop, dtype=np.int64)
@@ -472,9 +474,8 @@ def run_sweep(
         _progress(done_rows, total_rows, started, quiet)
     histories = _write_histories(
         out,
-        table,
+        tables,
         history,
-        unstable,
         dtype,
         base_meta={
             "touchdown.version": __version__,
@@ -509,7 +510,37 @@ def run_sweep(
     return manifest
 
 
-def _write_histories(out, table, cases, unstable, dtype, base_meta) -> dict[str, str]:
+class _DesignTables:
+    """A design's resolved parameter table, built one block of whole chunks at a time: a sweep
+    holds one block (:data:`TABLE_ROWS` rows, about 780 bytes each), however long it is."""
+
+    def __init__(self, design: pd.DataFrame, chunk_size: int, **resolve: Any):
+        self.design = _parameters(design)
+        self.block_rows = chunk_size * max(1, TABLE_ROWS // chunk_size)
+        self.resolve = resolve
+        self._block: tuple[int, pd.DataFrame] | None = None
+
+    def check(self) -> None:
+        """Validate every row; :class:`InputError` names the first bad one by its case id."""
+        for start in range(0, len(self.design), self.block_rows):
+            self._table(start)
+
+    def rows(self, rows: slice) -> pd.DataFrame:
+        """The table of case ids ``rows`` (within one block: a chunk or a part of one)."""
+        start = rows.start - rows.start % self.block_rows
+        table = self._table(start)
+        chunk = table.iloc[rows.start - start : rows.stop - start].reset_index(drop=True)
+        chunk.attrs = table.attrs
+        return chunk
+
+    def _table(self, start: int) -> pd.DataFrame:
+        if self._block is None or self._block[0] != start:
+            rows = self.design.iloc[start : start + self.block_rows]
+            self._block = (start, build_table(rows, first_row=start, **self.resolve))
+        return self._block[1]
+
+
+def _write_histories(out, tables, cases, dtype, base_meta) -> dict[str, str]:
     """Write the time histories of ``cases``; returns case id -> file name or why not."""
     import pyarrow as pa
     import pyarrow.parquet as pq
@@ -517,10 +548,11 @@ def _write_histories(out, table, cases, unstable, dtype, base_meta) -> dict[str,
     written = {}
     folder = Path(out) / HISTORY_DIR
     for case in sorted(set(int(c) for c in cases)):
-        if unstable[case]:
+        table = tables.rows(slice(case, case + 1))
+        if unstable_rows(table)[0]:
             written[str(case)] = "not run: the thermal step is unstable for this row"
             continue
-        series = history_rows(table.iloc[[case]], dtype=dtype)[0]
+        series = history_rows(table, dtype=dtype)[0]
         columns, meta = {}, {**base_meta, "touchdown.case_id": str(case)}
         for name, values in series.items():
             values = np.asarray(values)
