@@ -287,9 +287,9 @@ def _check_grid(table: pd.DataFrame, first_row: int) -> None:
         n = config.t_end / config.dt_thermal
         if abs(n - round(n)) > 1e-6 * max(n, 1.0) or round(n) < 1:
             raise InputError(
-                f"row {first_row + i}: numerics.t_end = {config.t_end:g} s is not a whole number of thermal "
-                f"steps (numerics.dt * numerics.thermal_every = {config.dt_thermal:g} s): "
-                "must be a positive multiple of it"
+                f"row {first_row + i}: numerics.t_end = {config.t_end:g} s is not a whole number "
+                f"of thermal steps (numerics.dt * numerics.thermal_every = "
+                f"{config.dt_thermal:g} s): must be a positive multiple of it"
             )
         try:
             thermal.depth_cells(config.n_z, config.depth, config.dz0)

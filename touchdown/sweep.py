@@ -437,7 +437,9 @@ def run_sweep(
         chunk = tables.rows(rows)
         skip = unstable_rows(chunk)
         if evaluate is None:
-            results = run_table(chunk, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices)
+            results = run_table(
+                chunk, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices
+            )
             frame = results_frame(chunk, results)
         else:
             frame = evaluate(chunk, skip, dtype)
