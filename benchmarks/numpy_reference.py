@@ -61,9 +61,12 @@ def _friction(vs, p, model, fm):
     else:
         c1, c2, c3, c4 = (p[f"friction.c{i}"] for i in range(1, 5))
         lam = abs(vs) / v
+        beyond = lam > 1.0  # the curve is held at its full-slide value past lambda = 1
+        lam = min(lam, 1.0)
         damp = fm.exp(-c4 * lam * v)
         base = c1 * (1.0 - fm.exp(-c2 * lam)) - c3 * lam
         dmu_dlam = (c1 * c2 * fm.exp(-c2 * lam) - c3) * damp - base * c4 * v * damp
+        dmu_dlam = 0.0 if beyond else dmu_dlam
         mu = base * damp
         sign = 0.0 if vs == 0 else fm.copysign(1.0, vs)
         dmu = dmu_dlam * sign / v

@@ -39,6 +39,7 @@ def run_cli(*args):
         (["--set", "numerics.thermal_every=200"], ["unstable", "must be <="]),
         (["--precision", "float16"], ["precision", "float16"]),
         (["--set", "numerics.n_theta=inf"], ["numerics.n_theta", "inf", "[8, 8192]"]),
+        (["--friction", "burckhardt", "--set", "friction.c3=2"], ["friction.c3", "2", "1.197"]),
     ],
 )
 def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):

@@ -93,6 +93,36 @@ def test_friction_energy_equals_half_inertia_delta_omega_squared(model, row, sma
     np.testing.assert_allclose(out["friction_energy_j"], expected, rtol=5e-3)
 
 
+@pytest.mark.parametrize("surface", ["dry_asphalt", "cobblestone_dry", "snow", "ice"])
+def test_burckhardt_mu_is_held_at_full_slide_past_lambda_one_and_is_never_negative(surface):
+    from touchdown.friction import friction_coefficient
+
+    params, config = scenario({"surface": surface, "friction.model": "burckhardt"})
+    speed = float(params.landing.speed)
+    slip_ratio = np.linspace(0.0, 5.0, 501)  # lambda; > 1: a tread faster than twice the ground
+    mu = np.asarray(friction_coefficient(jnp.asarray(speed * slip_ratio), params, config))
+    assert mu.min() >= 0.0
+    full_slide = mu[slip_ratio == 1.0][0]
+    np.testing.assert_array_equal(mu[slip_ratio > 1.0], full_slide)
+    assert full_slide > 0.0 and mu[slip_ratio < 1.0].max() >= full_slide  # the curve peaks first
+
+
+def test_a_drive_torque_friction_cannot_hold_leaves_friction_dissipating(small):
+    """Rows a random stress test found: a drive torque of 4e4-9e4 N m at a low ground speed
+    drives the tread past twice the ground speed, where the unheld Burckhardt curve went negative
+    (friction energy -inf or -1e12 J, or NaN); friction only ever takes energy out."""
+    rows = [
+        {"speed": 0.42, "sink_rate": 5.1, "prespin": 1.74, "spin_torque": 67364.0},
+        {"speed": 2.82, "sink_rate": 3.58, "prespin": 0.88, "spin_torque": -81569.0},
+        {"speed": 4.40, "sink_rate": 1.66, "prespin": 0.26, "spin_torque": -64204.0},
+        {"speed": 75.6, "sink_rate": 2.5, "prespin": 0.0, "spin_torque": 90000.0},
+    ]
+    rows = [{**row, "friction.model": "burckhardt"} for row in rows]
+    out = td.simulate(rows, overrides=small)
+    assert set(out["status"]) <= {"ok", "not_settled"}, list(out["status"])
+    assert (out["friction_energy_j"] >= 0.0).all() and np.isfinite(out["wear_g"]).all()
+
+
 def test_semi_implicit_spin_converges_as_the_slip_scale_shrinks(small):
     scales = [0.1, 0.05, 0.025, 0.0125, 0.00625]
     rows = [{"friction.slip_speed_scale": s} for s in scales]

@@ -16,12 +16,17 @@ def friction_coefficient(slip_speed, params: Params, config: Config):
     """Friction coefficient mu [-] at slip speed ``slip_speed`` [m/s].
 
     ``constant``: ``mu`` of the row. ``burckhardt``:
-    mu(lambda, v) = [C1 (1 - exp(-C2 lambda)) - C3 lambda] exp(-C4 lambda v).
+    mu(lambda, v) = [C1 (1 - exp(-C2 lambda)) - C3 lambda] exp(-C4 lambda v), with lambda held
+    at 1 beyond it.
     """
     if config.friction_model == "constant":
         return params.landing.mu + 0.0 * slip_speed
     speed = params.landing.speed
     slip = jnp.abs(slip_speed) / speed
+    # The curve is fitted on 0 <= lambda <= 1 (1: a locked wheel). Past it, a tread faster than
+    # twice the ground (a drive torque), its linear term turns mu negative, a friction that
+    # drives the slip and runs the wheel away: keep the full-slide value there.
+    slip = jnp.where(slip > 1.0, 1.0, slip)
     f = params.friction
     return (f.c1 * (1.0 - jnp.exp(-f.c2 * slip)) - f.c3 * slip) * jnp.exp(-f.c4 * slip * speed)
 

@@ -241,6 +241,7 @@ def build_table(
         if REGISTRY[name][2].choices is None:
             table[name] = table[name].astype(float)
     _check_grid(table, first_row)
+    _check_burckhardt(table, first_row)
     table.attrs["set"] = sorted(explicit | set(rows.columns))
     return table
 
@@ -302,6 +303,20 @@ def _check_grid(table: pd.DataFrame, first_row: int) -> None:
         raise InputError(
             f"row {first_row + i}: thermal.report_depth = {depth:g} m is deeper than the grid: "
             f"must be <= numerics.depth = {grid:g} m"
+        )
+
+
+def _check_burckhardt(table: pd.DataFrame, first_row: int) -> None:
+    """Burckhardt's mu is concave in lambda and 0 at lambda = 0, so it is >= 0 on [0, 1] exactly
+    when it is at full slip: C1 (1 - exp(-C2)) >= C3. Below, friction would drive the slip."""
+    c1, c2, c3 = (table[f"friction.c{k}"].to_numpy() for k in (1, 2, 3))
+    full_slip = c1 * (1.0 - np.exp(-c2))
+    negative = (table["friction.model"] == "burckhardt").to_numpy() & (c3 > full_slip)
+    if negative.any():
+        i = int(np.flatnonzero(negative)[0])
+        raise InputError(
+            f"row {first_row + i}: friction.c3 = {c3[i]:g} makes the Burckhardt friction negative "
+            f"at full slip: must be <= friction.c1 (1 - exp(-friction.c2)) = {full_slip[i]:.4g}"
         )
 
 
