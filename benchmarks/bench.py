@@ -11,7 +11,8 @@ pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal),
 bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling`` (one vs all
 local devices), ``breakdown`` (the same rows on a tiny and on larger grids: mechanics against
 field), ``sub_batches`` (rows/s against each device's sub-batch size), ``prespin`` (the
-minimum-pre-spin solver), ``turbine`` (approach spin-ups and the rotor sizing solver). Every
+minimum-pre-spin solver), ``turbine`` (approach spin-ups and the rotor sizing solver),
+``design`` (a sweep's work before it simulates: resolving and checking a 1 000 000-row grid). Every
 timing blocks on the result; compile time is measured by lowering and compiling ahead of time.
 
 The rows are the default (calibrated) preset's, except where the NumPy reference runs: it covers
@@ -37,7 +38,8 @@ from pathlib import Path
 import jax
 
 ALL_SECTIONS = (
-    "throughput,reference,derivatives,jvp_split,limit,scaling,breakdown,sub_batches,prespin,turbine"
+    "throughput,reference,derivatives,jvp_split,limit,scaling,breakdown,sub_batches,prespin,turbine,"
+    "design"
 )
 
 
@@ -564,6 +566,34 @@ def turbine(args) -> dict:
     return out
 
 
+def design(args) -> dict:
+    """What a sweep does before its first simulation, for a 1 000 000-row grid (100 sink rates x
+    100 speeds x 100 pre-spins): every row resolved into its parameter table and checked, a block
+    at a time (``load_spec`` does this once, ``run_sweep`` again), and the bytes a resolved row
+    takes (a block of them is all a sweep holds)."""
+    from touchdown import sweep
+
+    axes = {
+        "sink_rate": {"range": [0.5, 5.0, 100]},
+        "speed": {"range": [55.0, 95.0, 100]},
+        "prespin": {"range": [0.0, 1.0, 100]},
+    }
+    spec = sweep.SweepSpec("design", "", "", "", blocks=tuple(sweep._axes(axes, "")))
+    rows = spec.design()
+    tables = sweep._DesignTables(rows, spec.chunk_size)
+    check_s = _best(tables.check, min(args.repeats, 2))
+    block = tables.rows(slice(0, tables.block_rows))
+    out = {
+        "rows": len(rows),
+        "check_s": round(check_s, 2),
+        "rows_checked_per_s": round(len(rows) / check_s),
+        "block_rows": tables.block_rows,
+        "table_bytes_per_row": round(block.memory_usage(deep=True).sum() / len(block)),
+    }
+    print(json.dumps({"design": out}), flush=True)
+    return out
+
+
 def main() -> None:
     args = ARGS
     sections = {
@@ -577,6 +607,7 @@ def main() -> None:
         "sub_batches": sub_batches,
         "prespin": prespin,
         "turbine": turbine,
+        "design": design,
     }
     devices = jax.local_devices()
     results = {
