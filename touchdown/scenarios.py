@@ -29,6 +29,7 @@ from touchdown.params import (
     SURFACE_DERIVED,
     SURFACE_SPEC,
     TRACED_NAMES,
+    Spec,
     config_from_flat,
 )
 from touchdown.surfaces import SURFACES, surface_values
@@ -262,7 +263,8 @@ def _check_column(name: str, values: np.ndarray, first_row: int) -> None:
         check_value(name, _plain(values[i]), f"row {first_row + i}: ")
 
 
-def _bad_rows(spec: Any, values: np.ndarray) -> np.ndarray:
+def _bad_rows(spec: Spec | None, values: np.ndarray) -> np.ndarray:
+    """Mask of the rows :func:`check_value` may refuse (``spec`` None: the surface name)."""
     if spec is not None and spec.choices is None and values.dtype.kind in "iuf":
         x = values.astype(float)
         with np.errstate(invalid="ignore"):
