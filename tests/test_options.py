@@ -248,3 +248,10 @@ def test_rig_command_line_and_bad_length(capsys):
     assert all(r["status"] == "ok" for r in rows)
     assert main(["rig", "--load", "1e5", "--time", "-1"]) == 2
     assert "time = -1.0 is not allowed: must be > 0" in capsys.readouterr().err
+    for args, words in [
+        (["--speed", "0", "--distance", "10"], "speed = 0.0 is out of range"),  # was 1/0
+        (["--speed", "1", "--distance", "1e9"], "takes 1e+09 s: must take at most 10 s"),
+        (["--time", "11"], "time = 11 s is too long: must be at most 10 s"),
+    ]:
+        assert main(["rig", "--load", "1e5", *args]) == 2
+        assert words in capsys.readouterr().err

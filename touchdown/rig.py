@@ -13,7 +13,7 @@ import pandas as pd
 
 from touchdown.batch import simulate
 from touchdown.params import REGISTRY
-from touchdown.scenarios import InputError
+from touchdown.scenarios import InputError, check_value
 
 
 def rig_duration(speed: float, *, distance: float | None, time: float | None, dt_thermal: float):
@@ -21,10 +21,18 @@ def rig_duration(speed: float, *, distance: float | None, time: float | None, dt
     steps (the simulated time is static)."""
     if (distance is None) == (time is None):
         raise InputError("give exactly one of distance [m] or time [s] for a rig test")
-    duration = time if time is not None else distance / speed
     name, value = ("time", time) if time is not None else ("distance", distance)
     if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
         raise InputError(f"{name} = {value!r} is not allowed: must be > 0")
+    duration = time if time is not None else distance / float(speed)
+    longest = REGISTRY["numerics.t_end"][2].hi  # the simulated time's upper limit
+    if time is not None and duration > longest:
+        raise InputError(f"time = {time:g} s is too long: must be at most {longest:g} s")
+    if duration > longest:
+        raise InputError(
+            f"distance = {distance:g} m at speed = {float(speed):g} m/s takes {duration:g} s: "
+            f"must take at most {longest:g} s (numerics.t_end)"
+        )
     steps = math.ceil(duration / dt_thermal - 1e-9)
     return steps * dt_thermal
 
@@ -48,8 +56,9 @@ def simulate_rig(
     every = overrides.get("numerics.thermal_every", REGISTRY["numerics.thermal_every"][2].default)
     speed_default = REGISTRY["speed"][2].default
     resolved = []
-    for row in rows:
+    for i, row in enumerate(rows):
         speed = row.get("speed", overrides.get("speed", speed_default))
+        check_value("speed", speed, f"row {i}: ")  # before the duration divides by it
         t_end = rig_duration(speed, distance=distance, time=time, dt_thermal=dt * every)
         resolved.append({**row, "rig.mode": "on", "numerics.t_end": t_end})
     frame = simulate(resolved, overrides=overrides, **simulate_options)
