@@ -56,6 +56,9 @@ def test_both_prespin_modes_side_by_side_and_bad_input():
         td.InputError, match=r"tolerance = 0.0 is not allowed: must be in \(0, 0.1\]"
     ):
         min_prespin(LANDINGS[:1], tolerance=0.0)
+    # a mode that is not one was solved as `whole` and labelled with its own name
+    with pytest.raises(td.InputError, match="tyre.prespin_mode = 'spin' is not allowed"):
+        min_prespin(LANDINGS[:1], prespin_modes=("whole", "spin"), overrides=SMALL)
 
 
 def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):

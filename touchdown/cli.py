@@ -682,9 +682,10 @@ def _prespin(args) -> str:
     spec = load_spec(args.spec or default_spec_path("prespin_map"))
     if "prespin" in spec.design().columns:
         raise InputError(f"{spec.source}: remove the prespin axis: it is what the solver finds")
-    from touchdown.prespin import check_options
+    from touchdown.prespin import check_modes, check_options
 
     check_options(**options)  # before any work
+    check_modes(modes)
 
     def evaluate(chunk, skip, dtype):
         del skip  # the solver marks thermally unstable rows itself

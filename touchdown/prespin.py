@@ -37,6 +37,7 @@ from touchdown.scenarios import (
     build_table,
     check_count,
     check_scalar,
+    check_value,
     unstable_rows,
 )
 
@@ -95,6 +96,19 @@ def check_options(t_crit: float, p_max: float, tolerance: float) -> tuple[float,
         check_scalar("p_max", p_max, 0.0, 2.0, open_low=True),
         check_scalar("tolerance", tolerance, 0.0, 0.1, open_low=True),
     )
+
+
+def check_modes(modes: Any) -> tuple[str, ...] | None:
+    """``prespin_modes`` as a tuple of ``tyre.prespin_mode`` values, each checked (one string is
+    one mode; None stays None: the table's own)."""
+    if modes is None:
+        return None
+    modes = (modes,) if isinstance(modes, str) else tuple(modes)
+    if not modes:
+        raise InputError("prespin_modes is empty: give whole, rim_only or both")
+    for mode in modes:
+        check_value("tyre.prespin_mode", mode, "prespin_modes: ")
+    return modes
 
 
 def solve_table(
@@ -165,6 +179,7 @@ def min_prespin(
         ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
     """
     t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
+    prespin_modes = check_modes(prespin_modes)
     n_scan = check_count("n_scan", n_scan, 2, 200)
     max_iter = check_count("max_iter", max_iter, 1, 200)
     dtype = np.dtype(resolve_dtype(precision))
@@ -179,7 +194,7 @@ def solve_modes(table: pd.DataFrame, modes, **options) -> pd.DataFrame:
     """:func:`solve_table` for each ``tyre.prespin_mode`` in ``modes`` (None: the table's), as
     one long DataFrame with a ``tyre.prespin_mode`` column, blocks in the order of ``modes``."""
     frames = []
-    for mode in modes or (None,):
+    for mode in check_modes(modes) or (None,):
         solved_table = table
         if mode is not None:
             solved_table = table.copy()
