@@ -85,6 +85,26 @@ def test_terminal_speed_solves_the_torque_balance_and_is_the_long_time_limit():
     assert float(metrics["omega_final_rad_s"]) == pytest.approx(float(terminal), rel=1e-6)
 
 
+def test_a_step_too_long_for_rk4_is_unstable_not_nan_and_more_steps_solve_it():
+    """A wheel spun far above its terminal speed under a strong rotor (a row of a random stress
+    test): at 450 steps RK4 diverges. The check read the slope at the final speed, NaN there, so
+    the row said `nan`; the end speed is now the terminal one where the run blew up."""
+    p = design(**{
+        "approach.air_speed": 124.8, "approach.time": 34.9, "approach.omega0": 379.9,
+        "approach.air_density": 1.9, "approach.side_drag_coefficient": 1.48,
+        "approach.side_drag_speed_exponent": 1.05, "approach.torque_arm_fraction": 1.82,
+        "turbine.diameter": 2.2, "turbine.height": 2.93, "turbine.blades": 3,
+        "turbine.shield": 1, "turbine.torque_factor": 9.86,
+    })  # fmt: skip
+    diverged, _ = ap.spin_up(p, jnp.inf, 450)
+    assert not np.isfinite(float(diverged["omega_final_rad_s"]))
+    assert ap.SPIN_STATUS[int(diverged["status"])] == "unstable"
+    metrics, _ = ap.spin_up(p, jnp.inf, 2000)
+    assert ap.SPIN_STATUS[int(metrics["status"])] == "ok"
+    final, terminal = float(metrics["omega_final_rad_s"]), float(metrics["terminal_omega_rad_s"])
+    assert final == pytest.approx(terminal, rel=1e-9)
+
+
 def test_energy_balance_of_the_spin_up():
     """1/2 I (w_T^2 - w_0^2) = rotor work - resisting work. The works are trapezoid rules over
     the RK4 steps, second order: 3.5e-6 relative at 450 steps, 4x less at 900."""

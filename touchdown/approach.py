@@ -229,9 +229,11 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
     steps = jnp.arange(n_steps, dtype=dt.dtype)
     (omega, reached, integrals, _), trace = jax.lax.scan(step, init, steps)
     torque_int, cp_int, power_int, resist_work = integrals
-    slope = jnp.maximum(
-        jnp.abs(jax.grad(rate)(omega0)), jnp.abs(jax.grad(rate)(jnp.maximum(omega, omega0)))
-    )
+    # the slope at the start and end speeds; where RK4 blew up (omega NaN) the end is the
+    # terminal speed, towards which omega moves monotonically (a scalar autonomous ODE)
+    terminal = terminal_omega(params)
+    end = jnp.where(jnp.isfinite(omega), omega, terminal)
+    slope = jnp.maximum(jnp.abs(jax.grad(rate)(omega0)), jnp.abs(jax.grad(rate)(end)))
     status = jnp.where(slope * dt > RK4_STABILITY, 1, jnp.where(jnp.isfinite(omega), 0, 2))
     speed = params.landing.speed
     end = turbine_output(params, u, omega)
@@ -239,7 +241,7 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
         "omega_final_rad_s": omega,
         "prespin_final": omega * params.tyre.radius / speed,
         "tsr_final": end["tsr"],
-        "terminal_omega_rad_s": terminal_omega(params),
+        "terminal_omega_rad_s": terminal,
         "time_to_target_s": reached,
         "torque_mean_n_m": torque_int / a.time,
         "cp_mean": cp_int / a.time,
