@@ -103,6 +103,21 @@ def test_bad_reference_files_are_named(tmp_path, synthetic):
         read_reference(tmp_path / "absent.csv")
 
 
+@pytest.mark.parametrize(
+    "options, words",
+    [  # each used to run the whole fit: a NaN loss, or a start or weight silently dropped
+        ({"weights": {"peak_temp_c": -1.0}}, r"--weights peak_temp_c = -1.0 is not allowed"),
+        ({"weights": {"peak_tmp": 1.0}}, r"'peak_tmp' is not a fitted metric"),
+        ({"metrics": ["peak_temp_c"], "weights": {"peak_temp_c": 0.0}}, "every weight is 0"),
+        ({"start": {"tyre.inertia": 1e9}}, r"--start tyre.inertia = 1000000000.0 .* \[10, 200\]"),
+        ({"start": {"tyre.radius": 0.6}}, r"'tyre.radius' is not a fitted parameter"),
+    ],
+)
+def test_fit_options_are_refused_before_any_work(synthetic, options, words):
+    with pytest.raises(td.InputError, match=words):
+        calibrate(synthetic, ["tyre.inertia"], progress=None, **options)
+
+
 def test_validate_json_has_reference_model_and_errors(capsys):
     from touchdown.cli import main
 

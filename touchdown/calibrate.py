@@ -38,7 +38,13 @@ from touchdown.params import (
     params_from_flat,
     params_to_flat,
 )
-from touchdown.scenarios import InputError, build_table, stability_error, unstable_rows
+from touchdown.scenarios import (
+    InputError,
+    build_table,
+    check_scalar,
+    stability_error,
+    unstable_rows,
+)
 from touchdown.simulate import METRICS
 
 #: metric -> (kind, tolerance): the residual scale. "rise": relative to the rise above the initial
@@ -312,8 +318,23 @@ def objective(
                 f"metric {metric!r} is not a column of {ref.path} "
                 f"(its metrics: {', '.join(ref.metrics.columns)})"
             )
+    for metric, weight in (weights or {}).items():
+        if metric not in chosen:
+            raise InputError(
+                f"--weights {metric!r} is not a fitted metric (fitted: {', '.join(chosen)})"
+            )
+        check_scalar(f"--weights {metric}", weight, 0.0, 1e6)
     weights = {m: float((weights or {}).get(m, 1.0)) for m in chosen}
+    if not any(weights.values()):
+        raise InputError("--weights: every weight is 0, so there is nothing to fit")
     limits = {name: _bounds_for(name, bounds) for name in fit}
+    for name, value in (start or {}).items():
+        if name not in fit:
+            raise InputError(
+                f"--start {name!r} is not a fitted parameter (fitted: {', '.join(fit)})"
+            )
+        low, high = limits[name]
+        check_scalar(f"--start {name}", value, low, high)  # inside the fit's bounds
     fixed = dict(overrides or {})
 
     table = build_table(ref.inputs, preset=preset, params=params, overrides=fixed)
