@@ -232,8 +232,8 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
     # the slope at the start and end speeds; where RK4 blew up (omega NaN) the end is the
     # terminal speed, towards which omega moves monotonically (a scalar autonomous ODE)
     terminal = terminal_omega(params)
-    end = jnp.where(jnp.isfinite(omega), omega, terminal)
-    slope = jnp.maximum(jnp.abs(jax.grad(rate)(omega0)), jnp.abs(jax.grad(rate)(end)))
+    end_speed = jnp.where(jnp.isfinite(omega), omega, terminal)
+    slope = jnp.maximum(jnp.abs(jax.grad(rate)(omega0)), jnp.abs(jax.grad(rate)(end_speed)))
     status = jnp.where(slope * dt > RK4_STABILITY, 1, jnp.where(jnp.isfinite(omega), 0, 2))
     speed = params.landing.speed
     end = turbine_output(params, u, omega)
