@@ -1,0 +1,92 @@
+"""Random inputs over the allowed ranges: what each row's status says, and what must never happen.
+
+    python benchmarks/stress.py [--rows 1024] [--only touchdown,approach] [--out FILE.json]
+
+``touchdown``: the ten numeric scenario inputs (speed, sink rate, pre-spin, mass, mu, the three
+temperatures, the drive torque, the inflation pressure) and the seven surfaces, drawn over their
+allowed ranges, simulated for 0.3 s with each friction model. ``approach``: the 17 numeric
+``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (450 RK4 steps).
+A range spanning more than 100x is drawn log-uniformly. Reported: the status counts, and the rows
+breaking an invariant: negative friction energy or wear (friction only dissipates), and a
+non-finite metric in a row whose status is ``ok`` or ``nan`` (a ``nan`` status is a failure the
+package could not classify). Not a timing: a robustness check of what users may type.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+import pandas as pd
+
+import touchdown as td
+from touchdown.params import REGISTRY
+from touchdown.surfaces import SURFACES
+
+SCENARIO_INPUTS = ("speed", "sink_rate", "prespin", "mass", "mu", "t_tread0", "t_runway", "t_air",
+                   "spin_torque", "inflation_pressure")  # fmt: skip
+
+
+def draw(name: str, n: int, rng: np.random.Generator) -> np.ndarray:
+    """n values of parameter ``name`` over its allowed range (open ends never drawn)."""
+    spec = REGISTRY[name][2]
+    if spec.integer:
+        return rng.integers(int(spec.lo), int(spec.hi) + 1, n)
+    if spec.lo > 0 and spec.hi / spec.lo > 100:
+        return np.exp(rng.uniform(np.log(spec.lo), np.log(spec.hi), n))
+    return spec.lo + (spec.hi - spec.lo) * (1.0 - rng.uniform(0.0, 1.0, n))
+
+
+def touchdown_rows(n: int, seed: int = 0) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    rows = pd.DataFrame({name: draw(name, n, rng) for name in SCENARIO_INPUTS})
+    rows["surface"] = rng.choice(list(SURFACES), n)
+    return rows
+
+
+def approach_rows(n: int, seed: int = 1) -> pd.DataFrame:
+    rng = np.random.default_rng(seed)
+    names = [k for k, (_, _, spec) in REGISTRY.items()
+             if k.startswith(("approach.", "turbine.")) and spec.choices is None]  # fmt: skip
+    return pd.DataFrame({name: draw(name, n, rng) for name in names})
+
+
+def summary(frame: pd.DataFrame, metrics) -> dict:
+    values = frame[list(metrics)]
+    failed_or_ok = frame["status"].isin(["ok", "nan"]).to_numpy()
+    out = {
+        "rows": len(frame),
+        "status": {k: int(v) for k, v in frame["status"].value_counts().items()},
+        "nonfinite_in_ok_or_nan_rows": int((~np.isfinite(values[failed_or_ok])).any(axis=1).sum()),
+    }
+    for name in ("friction_energy_j", "wear_g"):
+        if name in frame:
+            out[f"negative_{name}"] = int((frame[name] < -1e-6).sum())
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rows", type=int, default=1024)
+    parser.add_argument("--only", default="touchdown,approach")
+    parser.add_argument("--out", help="JSON file for the summary")
+    args = parser.parse_args()
+    results = {"touchdown_version": td.__version__}
+    if "touchdown" in args.only:
+        rows = touchdown_rows(args.rows)
+        for model in ("constant", "burckhardt"):
+            out = td.simulate(rows, overrides={"friction.model": model, "numerics.t_end": 0.3})
+            results[f"touchdown_{model}"] = summary(out, ("peak_temp_c", "wear_g"))
+            print(json.dumps({model: results[f"touchdown_{model}"]}), flush=True)
+    if "approach" in args.only:
+        out = td.simulate_turbine(approach_rows(args.rows))
+        results["approach"] = summary(out, ("omega_final_rad_s", "terminal_omega_rad_s"))
+        print(json.dumps({"approach": results["approach"]}), flush=True)
+    if args.out:
+        with open(args.out, "w") as file:
+            json.dump(results, file, indent=2)
+
+
+if __name__ == "__main__":
+    main()
