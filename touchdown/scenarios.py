@@ -217,30 +217,35 @@ def build_table(
             base[name] = value
             explicit.add(name)
 
-    table = pd.DataFrame(index=rows.index)
+    # columns are assembled apart and framed once: a DataFrame insert per column cost ~50 ms
+    # a call, half of a one-row simulate. Text columns stay Series (pandas' string arrays:
+    # broadcasting and factorising a million of them as Python objects took seconds).
+    columns: dict[str, Any] = {}
     for name in ("surface",) + TRACED_NAMES + STATIC_NAMES:
         if name in rows.columns:
-            table[name] = rows[name].where(given[name], base[name]).to_numpy()
+            values = pd.Series(rows[name].where(given[name], base[name]).to_numpy(), rows.index)
         else:
-            table[name] = base[name]
-    _check_column("surface", table["surface"].to_numpy(), first_row)
+            values = pd.Series(base[name], index=rows.index)
+        text = name == "surface" or REGISTRY[name][2].choices is not None
+        columns[name] = values if text else values.to_numpy()
+    _check_column("surface", columns["surface"], first_row)
     derived = [n for n in SURFACE_DERIVED if n not in explicit]
     if derived:
-        codes, surfaces = pd.factorize(table["surface"])
+        codes, surfaces = pd.factorize(columns["surface"])
         implied = pd.DataFrame([surface_values(s) for s in surfaces]).iloc[codes]
-        implied.index = table.index
         for name in derived:
             own = given[name].to_numpy() if name in given.columns else False
-            table[name] = np.where(own, table[name], implied[name])
+            columns[name] = np.where(own, columns[name], implied[name].to_numpy())
     sub_steps = "numerics.thermal_every"
     if sub_steps not in explicit:
         own = given[sub_steps].to_numpy() if sub_steps in given.columns else False
-        contact = (table["thermal.partition"] == "contact").to_numpy()
-        table[sub_steps] = np.where(own | ~contact, table[sub_steps], CONTACT_THERMAL_EVERY)
+        contact = (columns["thermal.partition"] == "contact").to_numpy()
+        columns[sub_steps] = np.where(own | ~contact, columns[sub_steps], CONTACT_THERMAL_EVERY)
     for name in TRACED_NAMES + STATIC_NAMES:
-        _check_column(name, table[name].to_numpy(), first_row)
+        _check_column(name, columns[name], first_row)
         if REGISTRY[name][2].choices is None:
-            table[name] = table[name].astype(float)
+            columns[name] = columns[name].astype(float)
+    table = pd.DataFrame(columns, index=rows.index, copy=False)  # one block per column, no copy
     _check_grid(table, first_row)
     _check_burckhardt(table, first_row)
     table.attrs["set"] = sorted(explicit | set(rows.columns))
@@ -251,19 +256,20 @@ def _plain(value: Any) -> Any:
     return value.item() if isinstance(value, np.generic) else value
 
 
-def _check_column(name: str, values: np.ndarray, first_row: int) -> None:
+def _check_column(name: str, values: np.ndarray | pd.Series, first_row: int) -> None:
     """:func:`check_value` on every row of one column, naming the first bad row.
 
     Vectorised, because a million-row sweep must not spend minutes here: a column of numbers is
     compared with its range in one pass, and anything else is checked once per distinct value.
     The message comes from :func:`check_value` itself, so it is the one a single row gets.
     """
-    bad = _bad_rows(REGISTRY[name][2] if name != "surface" else None, values)
-    for i in np.flatnonzero(bad):  # the mask may be wider than check_value (never narrower)
+    bad = np.flatnonzero(_bad_rows(REGISTRY[name][2] if name != "surface" else None, values))
+    values = np.asarray(values, dtype=object) if bad.size else values
+    for i in bad:  # the mask may be wider than check_value (never narrower)
         check_value(name, _plain(values[i]), f"row {first_row + i}: ")
 
 
-def _bad_rows(spec: Spec | None, values: np.ndarray) -> np.ndarray:
+def _bad_rows(spec: Spec | None, values: np.ndarray | pd.Series) -> np.ndarray:
     """Mask of the rows :func:`check_value` may refuse (``spec`` None: the surface name)."""
     if spec is not None and spec.choices is None and values.dtype.kind in "iuf":
         x = values.astype(float)
