@@ -41,7 +41,7 @@ def test_safe_and_unreachable_rows_are_reported():
     assert cool["status"] == "safe_at_zero" and cool["min_prespin"] == 0.0 and cool["converged"]
 
 
-def test_both_prespin_modes_side_by_side_and_bad_input():
+def test_both_prespin_modes_side_by_side_and_bad_input(capsys):
     ring = {**SMALL, "tyre.wheel_model": "ring"}
     out = min_prespin(
         LANDINGS[:1], t_crit=120.0, prespin_modes=("whole", "rim_only"), overrides=ring
@@ -59,6 +59,10 @@ def test_both_prespin_modes_side_by_side_and_bad_input():
     # a mode that is not one was solved as `whole` and labelled with its own name
     with pytest.raises(td.InputError, match="tyre.prespin_mode = 'spin' is not allowed"):
         min_prespin(LANDINGS[:1], prespin_modes=("whole", "spin"), overrides=SMALL)
+    from touchdown.cli import main
+
+    assert main(["prespin", "--modes", "whole,spin"]) == 2
+    assert "--modes: tyre.prespin_mode = 'spin' is not allowed" in capsys.readouterr().err
 
 
 def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):

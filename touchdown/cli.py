@@ -652,9 +652,10 @@ PRESPIN_COLUMNS = (
 
 
 def _prespin(args) -> str:
-    from touchdown.prespin import min_prespin, solve_modes
+    from touchdown.prespin import check_modes, check_options, min_prespin, solve_modes
 
     modes = None if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
+    check_modes(modes, "--modes")
     options = {"t_crit": args.t_crit, "p_max": args.p_max, "tolerance": args.tolerance}
     if args.precision == "float64":
         import jax
@@ -682,10 +683,7 @@ def _prespin(args) -> str:
     spec = load_spec(args.spec or default_spec_path("prespin_map"))
     if "prespin" in spec.design().columns:
         raise InputError(f"{spec.source}: remove the prespin axis: it is what the solver finds")
-    from touchdown.prespin import check_modes, check_options
-
     check_options(**options)  # before any work
-    check_modes(modes)
 
     def evaluate(chunk, skip, dtype):
         del skip  # the solver marks thermally unstable rows itself

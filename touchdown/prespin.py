@@ -98,16 +98,16 @@ def check_options(t_crit: float, p_max: float, tolerance: float) -> tuple[float,
     )
 
 
-def check_modes(modes: Any) -> tuple[str, ...] | None:
+def check_modes(modes: Any, where: str = "prespin_modes") -> tuple[str, ...] | None:
     """``prespin_modes`` as a tuple of ``tyre.prespin_mode`` values, each checked (one string is
-    one mode; None stays None: the table's own)."""
+    one mode; None stays None: the table's own); ``where`` names the option in errors."""
     if modes is None:
         return None
     modes = (modes,) if isinstance(modes, str) else tuple(modes)
     if not modes:
-        raise InputError("prespin_modes is empty: give whole, rim_only or both")
+        raise InputError(f"{where} is empty: give whole, rim_only or both")
     for mode in modes:
-        check_value("tyre.prespin_mode", mode, "prespin_modes: ")
+        check_value("tyre.prespin_mode", mode, f"{where}: ")
     return modes
 
 
