@@ -2,6 +2,7 @@
 of the fit, bad reference files, the side-by-side table."""
 
 import json
+import math
 
 import jax
 import jax.numpy as jnp
@@ -101,6 +102,24 @@ def test_bad_reference_files_are_named(tmp_path, synthetic):
         calibrate(synthetic, ["tyre.inertai"], progress=None)
     with pytest.raises(td.InputError, match="does not exist"):
         read_reference(tmp_path / "absent.csv")
+
+
+def test_a_fit_that_diverged_writes_no_parameter_file(synthetic, tmp_path, monkeypatch, capsys):
+    import importlib
+    import types
+
+    from touchdown.cli import main
+
+    module = importlib.import_module("touchdown.calibrate")  # td.calibrate is the function
+
+    diverged = types.SimpleNamespace(
+        values={"tyre.inertia": math.nan}, loss=math.nan, iterations=43
+    )
+    monkeypatch.setattr(module, "calibrate", lambda *a, **k: diverged)
+    out = tmp_path / "fit.toml"
+    assert main(["calibrate", str(synthetic), "--fit", "tyre.inertia", "--out", str(out)]) == 2
+    assert "the fit diverged (loss nan after 43 iterations" in capsys.readouterr().err
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(

@@ -628,6 +628,12 @@ def _calibrate(args) -> str:
     import shlex
     from pathlib import Path
 
+    if not all(math.isfinite(v) for v in (result.loss, *result.values.values())):
+        shown = ", ".join(f"{k} = {v:g}" for k, v in result.values.items())
+        raise InputError(
+            f"the fit diverged (loss {result.loss:g} after {result.iterations} iterations: "
+            f"{shown}): {args.out} not written; try other --start, --bounds or --weights"
+        )
     command = shlex.join(["touchdown", *args.argv])
     Path(args.out).write_text(result.parameter_file(args.preset, command=command))
     print(
