@@ -204,7 +204,7 @@ def test_tables_resolved_a_block_at_a_time_give_the_whole_tables_dataset(tmp_pat
     spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
     whole = tmp_path / "whole"
     run_sweep(spec, whole, chunk_size=1, history=(4,), quiet=True)
-    monkeypatch.setattr(touchdown.sweep, "TABLE_ROWS", 2)  # blocks of 2 rows, then of 3 chunks
+    monkeypatch.setattr(touchdown.sweep, "TABLE_ROWS", 2)  # blocks of 2 rows, then one 3-row chunk
     for chunk_size in (1, 3):
         blocks = tmp_path / f"blocks_{chunk_size}"
         run_sweep(spec, blocks, chunk_size=chunk_size, history=(4,), quiet=True)
