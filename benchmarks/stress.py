@@ -1,15 +1,20 @@
 """Random inputs over the allowed ranges: what each row's status says, and what must never happen.
 
-    python benchmarks/stress.py [--rows 1024] [--only touchdown,approach] [--out FILE.json]
+    python benchmarks/stress.py [--rows 1024] [--only touchdown,approach,parameters]
+                                [--out FILE.json]
 
 ``touchdown``: the ten numeric scenario inputs (speed, sink rate, pre-spin, mass, mu, the three
 temperatures, the drive torque, the inflation pressure) and the seven surfaces, drawn over their
 allowed ranges, simulated for 0.3 s with each friction model. ``approach``: the 17 numeric
 ``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (450 RK4 steps).
-A range spanning more than 100x is drawn log-uniformly. Reported: the status counts, and the rows
-breaking an invariant: negative friction energy or wear (friction only dissipates), and a
-non-finite metric in a row whose status is ``ok`` or ``nan`` (a ``nan`` status is a failure the
-package could not classify). Not a timing: a robustness check of what users may type.
+``parameters`` (not run by default): every numeric touchdown parameter at once (gear, tyre,
+friction, thermal, wear), with report_depth kept inside the grid and Burckhardt's C3 at most its
+full-slip bound (both refused otherwise), thermally unstable rows left out, 0.3 s, constant
+friction. A range spanning more than 100x is drawn log-uniformly. Reported: the status counts,
+and the rows breaking an invariant: negative friction energy or wear (friction only
+dissipates), and a non-finite metric in a row whose status is ``ok`` or ``nan`` (a ``nan``
+status is a failure the package could not classify). Not a timing: a robustness check of what
+users may type.
 """
 
 from __future__ import annotations
@@ -52,6 +57,19 @@ def approach_rows(n: int, seed: int = 1) -> pd.DataFrame:
     return pd.DataFrame({name: draw(name, n, rng) for name in names})
 
 
+def parameter_rows(n: int, seed: int = 7) -> pd.DataFrame:
+    from touchdown.params import TRACED_NAMES
+    from touchdown.scenarios import unstable_rows
+
+    rng = np.random.default_rng(seed)
+    names = [k for k in TRACED_NAMES if not k.startswith(("approach.", "turbine.", "rig."))]
+    rows = pd.DataFrame({name: draw(name, n, rng) for name in names})
+    rows["thermal.report_depth"] = np.minimum(rows["thermal.report_depth"], 0.004)
+    full_slip = rows["friction.c1"] * (1.0 - np.exp(-rows["friction.c2"]))
+    rows["friction.c3"] = np.minimum(rows["friction.c3"], full_slip)
+    return rows[~unstable_rows(td.build_table(rows))].reset_index(drop=True)
+
+
 def summary(frame: pd.DataFrame, metrics) -> dict:
     values = frame[list(metrics)]
     failed_or_ok = frame["status"].isin(["ok", "nan"]).to_numpy()
@@ -83,6 +101,10 @@ def main() -> None:
         out = td.simulate_turbine(approach_rows(args.rows))
         results["approach"] = summary(out, ("omega_final_rad_s", "terminal_omega_rad_s"))
         print(json.dumps({"approach": results["approach"]}), flush=True)
+    if "parameters" in args.only:
+        out = td.simulate(parameter_rows(args.rows), overrides={"numerics.t_end": 0.3})
+        results["parameters"] = summary(out, ("peak_temp_c", "wear_g"))
+        print(json.dumps({"parameters": results["parameters"]}), flush=True)
     if args.out:
         with open(args.out, "w") as file:
             json.dump(results, file, indent=2)
