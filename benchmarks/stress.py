@@ -9,11 +9,12 @@ allowed ranges, simulated for 0.3 s with each friction model. ``approach``: the 
 ``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (450 RK4 steps).
 ``parameters`` (not run by default): every numeric touchdown parameter at once (gear, tyre,
 friction, thermal, wear), with report_depth kept inside the grid and Burckhardt's C3 at most its
-full-slip bound (both refused otherwise), thermally unstable rows left out, 0.3 s, constant
-friction. A range spanning more than 100x is drawn log-uniformly. Reported: the status counts,
-and the rows breaking an invariant: negative friction energy or wear (friction only
-dissipates), and a non-finite metric in a row whose status is ``ok`` or ``nan`` (a ``nan``
-status is a failure the package could not classify). Not a timing: a robustness check of what
+full-slip bound (both refused otherwise), thermally unstable rows left out, mechanically
+unstable ones marked as a sweep marks them, 0.3 s, constant friction. A range spanning more
+than 100x is drawn log-uniformly. Reported: the status counts, and the rows breaking an
+invariant: negative friction energy or wear (friction only dissipates), and a non-finite metric
+in a row whose status is ``ok`` or ``nan`` (a ``nan`` status is a failure the package could not
+classify). Not a timing: a robustness check of what
 users may type.
 """
 
@@ -58,8 +59,9 @@ def approach_rows(n: int, seed: int = 1) -> pd.DataFrame:
 
 
 def parameter_rows(n: int, seed: int = 7) -> pd.DataFrame:
+    """Every numeric touchdown parameter drawn; the rows whose thermal step is stable."""
     from touchdown.params import TRACED_NAMES
-    from touchdown.scenarios import unstable_rows
+    from touchdown.scenarios import thermal_step_limit
 
     rng = np.random.default_rng(seed)
     names = [k for k in TRACED_NAMES if not k.startswith(("approach.", "turbine.", "rig."))]
@@ -67,7 +69,19 @@ def parameter_rows(n: int, seed: int = 7) -> pd.DataFrame:
     rows["thermal.report_depth"] = np.minimum(rows["thermal.report_depth"], 0.004)
     full_slip = rows["friction.c1"] * (1.0 - np.exp(-rows["friction.c2"]))
     rows["friction.c3"] = np.minimum(rows["friction.c3"], full_slip)
-    return rows[~unstable_rows(td.build_table(rows))].reset_index(drop=True)
+    table = td.build_table(rows)
+    step = table["numerics.dt"] * table["numerics.thermal_every"]
+    return rows[(step <= thermal_step_limit(table)).to_numpy()].reset_index(drop=True)
+
+
+def run_marking_unstable(rows: pd.DataFrame, overrides: dict) -> pd.DataFrame:
+    """As a sweep runs a chunk: rows with an unstable step get that status and are not run."""
+    from touchdown.batch import results_frame, run_table
+    from touchdown.scenarios import unstable_rows
+
+    table = td.build_table(rows, overrides=overrides)
+    skip = unstable_rows(table)
+    return results_frame(table, run_table(table, dtype=np.float32, skip=skip))
 
 
 def summary(frame: pd.DataFrame, metrics) -> dict:
@@ -102,7 +116,7 @@ def main() -> None:
         results["approach"] = summary(out, ("omega_final_rad_s", "terminal_omega_rad_s"))
         print(json.dumps({"approach": results["approach"]}), flush=True)
     if "parameters" in args.only:
-        out = td.simulate(parameter_rows(args.rows), overrides={"numerics.t_end": 0.3})
+        out = run_marking_unstable(parameter_rows(args.rows), {"numerics.t_end": 0.3})
         results["parameters"] = summary(out, ("peak_temp_c", "wear_g"))
         print(json.dumps({"parameters": results["parameters"]}), flush=True)
     if args.out:

@@ -37,6 +37,7 @@ def run_cli(*args):
         (["--preset", "a380"], ["preset", "a380", "default"]),
         (["--speed", "60,70", "--prespin", "0,0.5,1"], ["speed has 2", "prespin has 3"]),
         (["--set", "numerics.thermal_every=200"], ["unstable", "must be <="]),
+        (["--set", "gear.wheel_mass=2", "--set", "gear.strut_damping=1e6"], ["mechanical step"]),
         (["--precision", "float16"], ["precision", "float16"]),
         (["--set", "numerics.n_theta=inf"], ["numerics.n_theta", "inf", "[8, 8192]"]),
         (["--friction", "burckhardt", "--set", "friction.c3=2"], ["friction.c3", "2", "1.197"]),

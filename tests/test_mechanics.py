@@ -123,6 +123,44 @@ def test_a_drive_torque_friction_cannot_hold_leaves_friction_dissipating(small):
     assert (out["friction_energy_j"] >= 0.0).all() and np.isfinite(out["wear_g"]).all()
 
 
+@pytest.mark.parametrize(
+    "row, exact",
+    [
+        ({"gear.wheel_mass": 2.0, "gear.strut_damping": 1e6}, True),  # the damper's, ~2 m / c
+        ({"gear.wheel_mass": 0.5, "tyre.vertical_stiffness": 1e10}, True),  # the tyre's, ~2 / w
+        # the orifice and stop linearised at their worst: a safe limit, not the exact one
+        (
+            {
+                "gear.strut_model": "polytropic",
+                "gear.wheel_mass": 1.0,
+                "gear.strut_orifice_damping": 1e6,
+            },
+            False,
+        ),  # fmt: skip
+    ],
+)
+def test_the_mechanical_step_limit_is_where_the_gear_step_starts_to_grow(row, exact):
+    """The explicit gear step's predicted limit (the spectral radius of its linearised step)
+    against the integrator itself: 5 % below it the gear settles, 5 % above it blows up (the
+    linear strut; the polytropic one's limit is only safe)."""
+    from touchdown.scenarios import mechanical_step_limit, mechanically_unstable
+
+    table = td.build_table([row])
+    limit = mechanical_step_limit(table)
+    assert mechanically_unstable(table)[0] == (1e-5 > limit)
+    params, config = scenario(row)
+    static = float(params.landing.mass) * G / float(params.tyre.vertical_stiffness)
+    for factor, grows in ((0.95, False), (1.05, True))[: 2 if exact else 1]:
+        dt = factor * limit
+
+        def body(state, _, dt=dt):
+            return gear_step(state, params, dt, strut_model=config.strut_model)[0], None
+
+        state, _ = lax.scan(body, initial_gear_state(params), None, length=20_000)
+        axle = float(state.axle)
+        assert (not np.isfinite(axle) or abs(axle) > 1.0) == grows, (factor, axle, static)
+
+
 def test_semi_implicit_spin_converges_as_the_slip_scale_shrinks(small):
     scales = [0.1, 0.05, 0.025, 0.0125, 0.00625]
     rows = [{"friction.slip_speed_scale": s} for s in scales]

@@ -186,6 +186,13 @@ def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
     frame = read_dataset(out)
     assert list(frame["status"]) == ["ok", "unstable"]
     assert np.isnan(frame["peak_temp_c"][1]) and not frame["ok"][1]
+    # the mechanical step too: a 2 kg wheel under a 1e6 N s/m strut damper needs dt < 4 us
+    text = (
+        SMALL_FIXED
+        + '"gear.strut_damping" = 1e6\n[axes."gear.wheel_mass"]\nvalues = [184.4, 2.0]\n'
+    )
+    run_sweep(load_spec(write(tmp_path, text, "gear.toml")), tmp_path / "gear", quiet=True)
+    assert list(read_dataset(tmp_path / "gear")["status"]) == ["ok", "unstable"]
 
 
 def test_shard_union_equals_the_full_run(tmp_path):

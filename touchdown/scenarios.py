@@ -344,20 +344,129 @@ def thermal_step_limit(table: pd.DataFrame) -> np.ndarray:
     return limits
 
 
+def _strut_linearised(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
+    """(stiffness [N/m], damping [N s/m]) of the strut for the step checks: the linear strut's
+    own; the polytropic strut's top-out stop plus its gas spring at full extension, and its
+    orifice as the damping 2 c_q |s'| at a strut speed of the sink rate (at least 1 m/s)."""
+    t = table
+    gas = (
+        t["gear.strut_polytropic_index"] * t["gear.strut_preload_pressure"]
+        * t["gear.strut_area"] ** 2 / t["gear.strut_gas_volume"]
+    ).to_numpy()  # fmt: skip
+    stop = t["gear.strut_stop_stiffness"].to_numpy()
+    orifice = 2.0 * t["gear.strut_orifice_damping"].to_numpy() * np.maximum(t["sink_rate"], 1.0)
+    polytropic = (t["gear.strut_model"] == "polytropic").to_numpy()
+    stiffness = np.where(polytropic, stop + gas, t["gear.strut_stiffness"].to_numpy())
+    return stiffness, np.where(polytropic, orifice, t["gear.strut_damping"].to_numpy())
+
+
+def _gear_step_radius(table: pd.DataFrame, dt: np.ndarray) -> np.ndarray:
+    """Spectral radius of one symplectic Euler gear step of length ``dt`` (MODEL.md section 4),
+    linearised with the tyre on the ground: (x, v) -> A (x, v) with
+    A = [[I - h^2 B, h (I - h D)], [-h B, I - h D]], B and D the stiffness and damping matrices
+    over the masses (the strut: :func:`_strut_linearised`)."""
+    t = table
+    k_s, c_s = _strut_linearised(t)
+    k_t, c_t = t["tyre.vertical_stiffness"].to_numpy(), t["tyre.vertical_damping"].to_numpy()
+    per_mass = np.stack([1.0 / t["mass"].to_numpy(), 1.0 / t["gear.wheel_mass"].to_numpy()], 1)
+
+    def over_mass(strut, tyre):  # (rows, 2, 2), body then axle: M^-1 [[s, -s], [-s, s + t]]
+        matrix = np.stack([np.stack([strut, -strut], 1), np.stack([-strut, strut + tyre], 1)], 1)
+        return matrix * per_mass[:, :, None]
+
+    h, eye = np.asarray(dt, dtype=float)[:, None, None], np.eye(2)
+    b, d = over_mass(k_s, k_t), over_mass(c_s, c_t)
+    step = np.concatenate(
+        [
+            np.concatenate([eye - h * h * b, h * (eye - h * d)], 2),
+            np.concatenate([-h * b, eye - h * d], 2),
+        ],
+        1,
+    )
+    return np.abs(np.linalg.eigvals(step)).max(axis=1)
+
+
+def _oscillator_step_limit(w2: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """Largest symplectic Euler step [s] for x'' = -w2 x - g x': h^2 w2 + 2 h g < 4."""
+    return 4.0 / (g + np.sqrt(g * g + 4.0 * w2))
+
+
+def _sidewall_step_limit(table: pd.DataFrame) -> np.ndarray:
+    """The ring's torsional mode (twist, I_eff = I_ring I_rim / I); inf for the rigid wheel."""
+    inertia, rim = table["tyre.inertia"].to_numpy(), table["tyre.rim_inertia_fraction"].to_numpy()
+    effective = inertia * rim * (1.0 - rim)
+    limit = _oscillator_step_limit(
+        table["tyre.sidewall_stiffness"].to_numpy() / effective,
+        table["tyre.sidewall_damping"].to_numpy() / effective,
+    )
+    return np.where((table["tyre.wheel_model"] == "ring").to_numpy(), limit, np.inf)
+
+
+def mechanically_unstable(table: pd.DataFrame) -> np.ndarray:
+    """Rows whose mechanical step numerics.dt makes the explicit gear or sidewall step amplify
+    (never a rig row: it has no gear). The eigenvalues are computed only where a cheap bound
+    (Gershgorin on the two masses, each mode's oscillator limit) leaves doubt."""
+    dt = table["numerics.dt"].to_numpy()
+    rig = (table["rig.mode"] == "on").to_numpy()
+    unstable = ~rig & (dt > _sidewall_step_limit(table))
+    m, body = table["gear.wheel_mass"].to_numpy(), table["mass"].to_numpy()
+    (k, c), cross = _strut_linearised(table), 1.0 / np.sqrt(m * body)
+    k_t, c_t = (
+        table["tyre.vertical_stiffness"].to_numpy(),
+        table["tyre.vertical_damping"].to_numpy(),
+    )
+    bound = _oscillator_step_limit(
+        np.maximum((k + k_t) / m + k * cross, k / body + k * cross),
+        np.maximum((c + c_t) / m + c * cross, c / body + c * cross),
+    )
+    doubt = np.flatnonzero(~rig & ~unstable & (dt > 0.5 * bound))
+    if doubt.size:
+        rows = table.iloc[doubt].reset_index(drop=True)
+        unstable[doubt] = _gear_step_radius(rows, dt[doubt]) > 1.0 + 1e-9
+    return unstable
+
+
+def mechanical_step_limit(row: pd.DataFrame) -> float:
+    """Largest stable numerics.dt [s] of a one-row table (bisection on the gear step's spectral
+    radius, and the sidewall limit)."""
+    low, high = 0.0, float(row["numerics.dt"].iloc[0])
+    for _ in range(60):  # an unstable high end
+        if _gear_step_radius(row, np.array([high]))[0] > 1.0 + 1e-9:
+            break
+        low, high = high, 2.0 * high
+    for _ in range(50):
+        mid = 0.5 * (low + high)
+        low, high = (
+            (mid, high) if _gear_step_radius(row, np.array([mid]))[0] <= 1.0 + 1e-9 else (low, mid)
+        )
+    return min(low, float(_sidewall_step_limit(row)[0]))
+
+
 def unstable_rows(table: pd.DataFrame) -> np.ndarray:
-    """Boolean mask of rows whose thermal step exceeds the explicit stability limit."""
+    """Boolean mask of rows whose thermal or mechanical step exceeds its explicit stability
+    limit (:func:`thermal_step_limit`, :func:`mechanically_unstable`)."""
     step = table["numerics.dt"].to_numpy() * table["numerics.thermal_every"].to_numpy()
-    return step > thermal_step_limit(table) * (1 + 1e-12)
+    return (step > thermal_step_limit(table) * (1 + 1e-12)) | mechanically_unstable(table)
 
 
 def stability_error(table: pd.DataFrame, mask: np.ndarray) -> str:
     i = int(np.flatnonzero(mask)[0])
     row = table.iloc[i]
-    limit = thermal_step_limit(table.iloc[[i]].reset_index(drop=True))[0]
+    affected = f"({int(mask.sum())} of {len(mask)} rows affected)"
+    one = table.iloc[[i]].reset_index(drop=True)
+    if mechanically_unstable(one)[0]:
+        return (
+            f"row {i}: mechanical step numerics.dt = {row['numerics.dt']:g} s is unstable for the "
+            f"gear (gear.wheel_mass = {row['gear.wheel_mass']:g} kg, tyre.vertical_stiffness = "
+            f"{row['tyre.vertical_stiffness']:g} N/m, the strut's stiffness and damping, the "
+            f"sidewall's for a ring wheel): must be <= {mechanical_step_limit(one):.4g} s "
+            f"{affected}"
+        )
+    limit = thermal_step_limit(one)[0]
     step = row["numerics.dt"] * row["numerics.thermal_every"]
     return (
         f"row {i}: thermal step numerics.dt * numerics.thermal_every = {step:g} s is unstable for "
         f"the tread grid (numerics.n_z = {int(row['numerics.n_z'])}, numerics.dz0 = "
         f"{row['numerics.dz0']:g} m, numerics.depth = {row['numerics.depth']:g} m): must be <= "
-        f"{limit:.4g} s ({int(mask.sum())} of {len(mask)} rows affected)"
+        f"{limit:.4g} s {affected}"
     )
