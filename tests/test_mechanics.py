@@ -128,7 +128,7 @@ def test_a_drive_torque_friction_cannot_hold_leaves_friction_dissipating(small):
     [
         ({"gear.wheel_mass": 2.0, "gear.strut_damping": 1e6}, True),  # the damper's, ~2 m / c
         ({"gear.wheel_mass": 0.5, "tyre.vertical_stiffness": 1e10}, True),  # the tyre's, ~2 / w
-        # the orifice and stop linearised at their worst: a safe limit, not the exact one
+        # the stop, gas spring and orifice linearised at their ordinary worst: safe, not exact
         (
             {
                 "gear.strut_model": "polytropic",
