@@ -213,9 +213,10 @@ def simulate(p: dict, precision: str = "float64") -> dict:
                 out["skid_time_s"] = _crossing(time, dt, slip, new_slip, SETTLED)
             out["smooth_skid_time_s"] += dt / (1.0 + fm.exp(-(new_slip - SETTLED) / sharp_slip))
             out["slip_distance_m"] += dt * abs(vs_mid)
-            out["friction_energy_j"] += dt * force * vs_mid
+            power = max(force * vs_mid, 0.0)  # friction only dissipates
+            out["friction_energy_j"] += dt * power
             out["bounced"] |= d <= 0
-            heat += dt * force * vs_mid
+            heat += dt * power
             area_dt += dt * area
             length_dt += dt * length
             rotation_dt += dt * (phi + 0.5 * dt * omega_mid)

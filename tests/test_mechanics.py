@@ -161,6 +161,22 @@ def test_the_mechanical_step_limit_is_where_the_gear_step_starts_to_grow(row, ex
         assert (not np.isfinite(axle) or abs(axle) > 1.0) == grows, (factor, axle, static)
 
 
+@pytest.mark.calibrated  # the ring wheel, whose sidewall torque is explicit
+def test_friction_work_is_never_negative_when_the_slip_changes_sign_within_a_step():
+    """A stress-test row cut down to the seven values that matter: a tyre damper of 8.7e7 N s/m
+    loads the tread with ~2e8 N at contact and a damped sidewall swings the ring's slip through
+    zero within steps. F_x v_s(omega_mid) summed to -4.1e5 J in 20 ms; floored at 0 it is >= 0."""
+    row = {
+        "mu": 1.97, "gear.wheel_mass": 2326.0, "tyre.radius": 1.73,
+        "tyre.vertical_damping": 8.68e7, "tyre.inertia": 295.8,
+        "tyre.rim_inertia_fraction": 0.927, "tyre.sidewall_damping": 1.743e6,
+        "numerics.t_end": 0.02,
+    }  # fmt: skip
+    out = td.simulate([row]).iloc[0]
+    assert out["friction_energy_j"] >= 0.0 and out["tread_energy_j"] >= 0.0
+    assert out["tread_energy_j"] <= out["friction_energy_j"]
+
+
 def test_semi_implicit_spin_converges_as_the_slip_scale_shrinks(small):
     scales = [0.1, 0.05, 0.025, 0.0125, 0.00625]
     rows = [{"friction.slip_speed_scale": s} for s in scales]

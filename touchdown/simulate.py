@@ -249,8 +249,10 @@ def _mechanical_step(state: State, params: Params, config: Config, held=frozense
             rim_new, twist_new = omega_new, state.twist
     omega_mid = 0.5 * (state.omega + omega_new)
     slip_speed_mid = speed - radius * omega_mid
-    # F_x times the mid-step slip speed makes the discrete friction work obey the energy theorem
-    power = friction_force * slip_speed_mid
+    # F_x times the mid-step slip speed makes the discrete friction work obey the energy theorem;
+    # floored at 0 (P = |F_x| |v_s| >= 0) for a step whose slip changes sign, where a stiff
+    # sidewall or a drive torque could otherwise make it negative, and the heat input with it
+    power = jnp.maximum(friction_force * slip_speed_mid, 0.0)
     area, _, length = contact_patch(load, params)
     slip_new = slip_ratio(omega_new, gear_new.axle, params, config)
     # one body (rigid wheel, rig): the rim's slip is the tread's
