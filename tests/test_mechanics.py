@@ -147,7 +147,7 @@ def test_the_mechanical_step_limit_is_where_the_gear_step_starts_to_grow(row, ex
 
     table = td.build_table([row])
     limit = mechanical_step_limit(table)
-    assert mechanically_unstable(table)[0] == (1e-5 > limit)
+    assert mechanically_unstable(table)[0] == (table["numerics.dt"].iloc[0] > limit)
     params, config = scenario(row)
     static = float(params.landing.mass) * G / float(params.tyre.vertical_stiffness)
     for factor, grows in ((0.95, False), (1.05, True))[: 2 if exact else 1]:

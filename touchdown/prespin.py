@@ -179,7 +179,6 @@ def min_prespin(
         ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
     """
     t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
-    prespin_modes = check_modes(prespin_modes)
     n_scan = check_count("n_scan", n_scan, 2, 200)
     max_iter = check_count("max_iter", max_iter, 1, 200)
     dtype = np.dtype(resolve_dtype(precision))
