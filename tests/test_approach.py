@@ -106,8 +106,9 @@ def test_a_step_too_long_for_rk4_is_unstable_not_nan_and_more_steps_solve_it():
 
 
 def test_energy_balance_of_the_spin_up():
-    """1/2 I (w_T^2 - w_0^2) = rotor work - resisting work. The works are trapezoid rules over
-    the RK4 steps, second order: 3.5e-6 relative at 450 steps, 4x less at 900."""
+    """1/2 I (w_T^2 - w_0^2) = rotor work - resisting work. The works are integrated by the same
+    RK4 stages as omega, fourth order: 5.8e-12 relative at 450 steps, 16x less at 900 (the
+    trapezoid rules over the steps they replaced gave 3.5e-6, second order)."""
     p = design(**{"turbine.height": 0.8, "approach.omega0": 3.0})
     errors = []
     for n in (450, 900):
@@ -115,8 +116,8 @@ def test_energy_balance_of_the_spin_up():
         kinetic = 0.5 * float(p.tyre.inertia) * (float(metrics["omega_final_rad_s"]) ** 2 - 9.0)
         work = float(metrics["turbine_work_j"] - metrics["resisting_work_j"])
         errors.append(abs(work - kinetic) / kinetic)
-    assert errors[0] < 1e-5
-    assert 3.5 < errors[0] / errors[1] < 4.5
+    assert errors[0] < 1e-10
+    assert 12 < errors[0] / errors[1] < 20
 
 
 def test_rotor_curve_and_configurations():

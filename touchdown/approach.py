@@ -190,9 +190,10 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
 
     Returns (metrics, history): scalar metrics (see :data:`SPIN_METRICS`) and, if ``history``,
     ``omega_rad_s`` and ``torque_n_m`` at the ``n_steps + 1`` step ends (else None). Time means
-    (``torque_mean_n_m``, ``cp_mean``, ``power_mean_w``) and works are trapezoid rules over the
-    steps; ``time_to_target_s`` interpolates linearly in the step where omega first reaches
-    ``omega_target`` (0 if it starts there, NaN if it does not get there within the budget).
+    (``torque_mean_n_m``, ``cp_mean``, ``power_mean_w``) and works are integrated with omega, by
+    the same RK4 stages (fourth order); ``time_to_target_s`` interpolates linearly in the step
+    where omega first reaches ``omega_target`` (0 if it starts there, NaN if it does not get there
+    within the budget).
     """
     a = params.approach
     u = a.air_speed
@@ -208,26 +209,31 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
         return jnp.stack([out["torque_n_m"], out["cp"], out["power_w"], resist * omega])
 
     def step(carry, k):
-        omega, reached, integrals, previous = carry
-        k1 = rate(omega)
-        k2 = rate(omega + 0.5 * dt * k1)
-        k3 = rate(omega + 0.5 * dt * k2)
-        k4 = rate(omega + dt * k3)
+        omega, reached, integrals = carry
+        # the integrals ride along as RK4 quadratures of the stage speeds: fourth order like omega
+        stages = [omega]
+        k1 = rate(stages[-1])
+        stages.append(omega + 0.5 * dt * k1)
+        k2 = rate(stages[-1])
+        stages.append(omega + 0.5 * dt * k2)
+        k3 = rate(stages[-1])
+        stages.append(omega + dt * k3)
+        k4 = rate(stages[-1])
         new = omega + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
-        current = sample(new)
-        integrals = integrals + 0.5 * dt * (previous + current)
+        s1, s2, s3, s4 = (sample(w) for w in stages)
+        integrals = integrals + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
         crossing = jnp.isnan(reached) & (new >= omega_target)
         fraction = (omega_target - omega) / (new - omega)
         reached = jnp.where(crossing, (k + jnp.clip(fraction, 0.0, 1.0)) * dt, reached)
-        out = jnp.stack([new, current[0]]) if history else None
-        return (new, reached, integrals, current), out
+        out = jnp.stack([new, sample(new)[0]]) if history else None
+        return (new, reached, integrals), out
 
     omega0 = a.omega0 * jnp.ones_like(dt)
     first = sample(omega0)
     reached0 = jnp.where(omega0 >= omega_target, 0.0, jnp.nan) * jnp.ones_like(dt)
-    init = (omega0, reached0, jnp.zeros_like(first), first)
+    init = (omega0, reached0, jnp.zeros_like(first))
     steps = jnp.arange(n_steps, dtype=dt.dtype)
-    (omega, reached, integrals, _), trace = jax.lax.scan(step, init, steps)
+    (omega, reached, integrals), trace = jax.lax.scan(step, init, steps)
     torque_int, cp_int, power_int, resist_work = integrals
     # the slope at the start and end speeds; where RK4 blew up (omega NaN) the end is the
     # terminal speed, towards which omega moves monotonically (a scalar autonomous ODE)
