@@ -85,17 +85,27 @@ def test_terminal_speed_solves_the_torque_balance_and_is_the_long_time_limit():
     assert float(metrics["omega_final_rad_s"]) == pytest.approx(float(terminal), rel=1e-6)
 
 
+#: a wheel spun far above its terminal speed under a strong rotor (a row of a random stress test)
+STIFF = {
+    "approach.air_speed": 124.8, "approach.time": 34.9, "approach.omega0": 379.9,
+    "approach.air_density": 1.9, "approach.side_drag_coefficient": 1.48,
+    "approach.side_drag_speed_exponent": 1.05, "approach.torque_arm_fraction": 1.82,
+    "turbine.diameter": 2.2, "turbine.height": 2.93, "turbine.blades": 3,
+    "turbine.shield": 1, "turbine.torque_factor": 9.86,
+}  # fmt: skip
+#: a wheel at 885 rad/s, about three times its rotor's runaway speed, braked back by the rotor
+#: over a long budget (a stress-test row cut down to the values that matter)
+OVERSPUN = {
+    "approach.air_speed": 70.2, "approach.time": 2567.0, "approach.omega0": 885.0,
+    "approach.air_density": 0.742, "turbine.diameter": 2.46, "turbine.height": 1.02,
+    "turbine.shield": 1, "turbine.torque_factor": 1.83,
+}  # fmt: skip
+
+
 def test_a_step_too_long_for_rk4_is_unstable_not_nan_and_more_steps_solve_it():
-    """A wheel spun far above its terminal speed under a strong rotor (a row of a random stress
-    test): at 450 steps RK4 diverges. The check read the slope at the final speed, NaN there, so
-    the row said `nan`; the end speed is now the terminal one where the run blew up."""
-    p = design(**{
-        "approach.air_speed": 124.8, "approach.time": 34.9, "approach.omega0": 379.9,
-        "approach.air_density": 1.9, "approach.side_drag_coefficient": 1.48,
-        "approach.side_drag_speed_exponent": 1.05, "approach.torque_arm_fraction": 1.82,
-        "turbine.diameter": 2.2, "turbine.height": 2.93, "turbine.blades": 3,
-        "turbine.shield": 1, "turbine.torque_factor": 9.86,
-    })  # fmt: skip
+    """At 450 steps RK4 diverges on STIFF. The check read the slope at the final speed, NaN
+    there, so the row said `nan`; the end speed is now the terminal one where the run blew up."""
+    p = design(**STIFF)
     diverged, _ = ap.spin_up(p, jnp.inf, 450)
     assert not np.isfinite(float(diverged["omega_final_rad_s"]))
     assert ap.SPIN_STATUS[int(diverged["status"])] == "unstable"
@@ -103,6 +113,98 @@ def test_a_step_too_long_for_rk4_is_unstable_not_nan_and_more_steps_solve_it():
     assert ap.SPIN_STATUS[int(metrics["status"])] == "ok"
     final, terminal = float(metrics["omega_final_rad_s"]), float(metrics["terminal_omega_rad_s"])
     assert final == pytest.approx(terminal, rel=1e-9)
+
+
+@pytest.mark.calibrated
+def test_a_stable_but_coarse_step_is_refined_until_two_runs_agree():
+    """OVERSPUN (the default, calibrated preset) at 900 fixed steps (2.85 s): RK4 is stable and
+    the final speed right, but the braking transient lasts a few steps and the rotor's work comes
+    out 2.4x the converged one (-7.0e7 J against -2.9e7 J), a row that said `ok` before session
+    13. The table entries run each row at 225 and 450 steps, and double while its last two runs
+    differ by more than SPIN_RTOL; the finer run is kept."""
+    p = design(**OVERSPUN)
+    coarse, _ = ap.spin_up(p, jnp.inf, 900)
+    converged, _ = ap.spin_up(p, jnp.inf, 100_000)
+    assert ap.SPIN_STATUS[int(coarse["status"])] == "ok"
+    assert float(coarse["omega_final_rad_s"]) == pytest.approx(
+        float(converged["omega_final_rad_s"]), rel=1e-12
+    )
+    assert float(coarse["turbine_work_j"]) / float(converged["turbine_work_j"]) > 2.0
+
+    rows = [{}, OVERSPUN, STIFF]
+    frame = ap.simulate_turbine(rows)
+    assert list(frame["status"]) == ["ok"] * 3
+    steps = frame["rk4_steps"].to_numpy()
+    assert steps[0] == 450  # the default design: its runs at 225 and 450 steps agree
+    assert steps[1] > 900 and steps[2] > 450
+    for i, row in enumerate(rows):
+        p = design(**row)
+        kept, _ = ap.spin_up(p, jnp.inf, int(steps[i]))
+        finer, _ = ap.spin_up(p, jnp.inf, 4 * int(steps[i]))
+        work = max(abs(float(finer["turbine_work_j"])), abs(float(finer["resisting_work_j"])))
+        for name, scale in (("omega_final_rad_s", abs(float(finer["omega_final_rad_s"]))),
+                            ("turbine_work_j", work), ("resisting_work_j", work)):  # fmt: skip
+            # the row's result is spin_up's at its own count, whatever the other rows need
+            assert frame[name][i] == pytest.approx(float(kept[name]), rel=1e-12, abs=1e-9)
+            # and within SPIN_RTOL of a run at 4x the steps (RK4: its error ~ 1/15 the change)
+            assert abs(frame[name][i] - float(finer[name])) <= ap.SPIN_RTOL * scale
+    alone = ap.simulate_turbine([OVERSPUN])
+    assert alone["rk4_steps"][0] == steps[1]
+    assert alone["turbine_work_j"][0] == frame["turbine_work_j"][1]
+
+
+@pytest.mark.calibrated
+def test_sizing_refines_its_steps_like_the_spin_up():
+    """Sizing and the sized spin-up share one step count, doubled until two runs agree: a
+    sized height within the tolerance of the height at 4x the steps; OVERSPUN, out of reach at
+    120 rad/s, keeps the tallest rotor's spin-up, which refines exactly as simulate_turbine's."""
+    sized = ap.size_turbine([{}, OVERSPUN], target_omega=120.0, max_height=2.0)
+    assert list(sized["status"]) == ["solved", "unreachable"]
+    assert sized["rk4_steps"][0] == 450 and sized["rk4_steps"][1] > 900
+    finer = ap.size_turbine([{}], target_omega=120.0, max_height=2.0, n_steps=900)
+    assert finer["rk4_steps"][0] == 1800
+    assert abs(sized["height_m"][0] - finer["height_m"][0]) <= 1e-4
+    tallest = ap.simulate_turbine([{**OVERSPUN, "turbine.height": 2.0}])
+    assert tallest["rk4_steps"][0] == sized["rk4_steps"][1]
+    for name in ("omega_final_rad_s", "turbine_work_j", "cp_mean"):
+        assert sized[name][1] == pytest.approx(tallest[name][0], rel=1e-12)
+
+
+@pytest.mark.calibrated
+def test_float32_spin_up_over_max_steps_keeps_float32_accuracy():
+    """At MAX_STEPS steps in float32 the speed and the integrals stay within 2e-7 of float64
+    (Kahan-compensated sums); plain float32 sums drifted by up to 4.5e-3 (turbine work of
+    OVERSPUN) and 1.6e-4 (final speed of an hour-long spin-up)."""
+    table = td.build_table([OVERSPUN, {"approach.time": 3600.0, "turbine.height": 0.3}])
+    target = np.full(2, np.inf)
+    single = ap.spin_fixed_steps(table, target, np.dtype("float32"), ap.MAX_STEPS, 16)
+    double = ap.spin_fixed_steps(table, target, np.dtype("float64"), ap.MAX_STEPS, 16)
+    for name in ("omega_final_rad_s", "turbine_work_j", "resisting_work_j", "cp_mean"):
+        np.testing.assert_allclose(single[name], double[name], rtol=1e-6, err_msg=name)
+
+
+def test_step_doubling_stops_each_row_at_its_first_agreeing_pair_or_at_max_steps():
+    """Rows whose result stops changing at 450, 900 and 3600 steps keep 900, 1800 and 7200 (the
+    first pair that agrees); a row that never settles ends at MAX_STEPS, not converged. Only
+    the rows still pending run again."""
+    settles_at = np.array([450, 900, 3600, 10**9])
+    calls = []
+
+    def evaluate(rows, steps):
+        rows = np.arange(4) if rows is None else rows
+        calls.append((tuple(rows), steps))
+        return {"value": np.minimum(steps, settles_at[rows]).astype(float)}
+
+    def agree(coarse, fine, rows):
+        return coarse["value"] == fine["value"]
+
+    out = ap.refine_steps(evaluate, 4, 225, agree)
+    assert list(out["rk4_steps"]) == [900, 1800, 7200, ap.MAX_STEPS]
+    assert list(out["converged"]) == [True, True, True, False]
+    assert list(out["value"][:3]) == [450.0, 900.0, 3600.0]
+    assert calls[:4] == [((0, 1, 2, 3), 225), ((0, 1, 2, 3), 450), ((0, 1, 2, 3), 900),
+                         ((1, 2, 3), 1800)]  # fmt: skip
+    assert calls[-1] == ((3,), ap.MAX_STEPS)
 
 
 def test_energy_balance_of_the_spin_up():

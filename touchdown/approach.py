@@ -9,7 +9,8 @@ over rows:
 - :func:`turbine_output`: tip-speed ratio, torque and power coefficients, torque and power of the
   rotor;
 - :func:`spin_up`: I domega/dt = T_turbine(omega, U) - T_resist(omega, U) over the time budget
-  (classic RK4 with a fixed number of steps), with its metrics and, on request, the history;
+  (classic RK4 with a fixed number of steps), with its metrics and, on request, the history (the
+  table-level entries choose each row's steps by step doubling, :func:`refine_steps`);
 - :func:`size_height`: the smallest rotor height that reaches a target wheel speed within the
   budget (coarse scan + safeguarded Newton on d omega_final / d height from one ``jvp``).
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +33,7 @@ import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
-from touchdown._roots import UNREACHABLE, search
+from touchdown._roots import NOT_CONVERGED, SAFE_AT_START, SOLVED, UNREACHABLE, search
 from touchdown.batch import _bucket, params_batch, resolve_dtype, results_frame, run_table
 from touchdown.params import Params
 from touchdown.scenarios import InputError, build_table, check_count, check_scalar, unstable_rows
@@ -59,13 +61,19 @@ OVERLAP_BEST = 0.15
 OVERLAP_CURVATURE = 0.4 / (0.5 - OVERLAP_BEST) ** 2
 
 #: statuses of a spin-up row and of a sizing row
-SPIN_STATUS = ("ok", "unstable", "nan")
+SPIN_STATUS = ("ok", "unstable", "nan", "not_converged")
+SPIN_OK, SPIN_UNSTABLE, SPIN_NAN, SPIN_NOT_CONVERGED = range(4)
 #: (the first four are touchdown._roots.search's codes, in its order)
 SIZE_STATUS = ("solved", "safe_at_zero", "unreachable", "not_converged", "unstable", "nan")
 UNSTABLE, FAILED = 4, 5
 #: RK4 is stable for a decay rate lambda while lambda dt < 2.78; rows beyond this get status
 #: unstable
 RK4_STABILITY = 2.5
+#: the most RK4 steps :func:`refine_steps` gives a row (twice the largest ``n_steps`` allowed)
+MAX_STEPS = 200_000
+#: relative tolerance between a spin-up and one at half its steps (:func:`spins_agree`); RK4 is
+#: fourth order, so the finer run's own error is about 1/15 of the difference
+SPIN_RTOL = 1e-4
 
 
 # --- physics of one design -----------------------------------------------------------------------
@@ -184,6 +192,48 @@ def terminal_omega(params: Params, iterations: int = 60):
     return 0.5 * (lo + hi)
 
 
+def compensated_sum(total, low, increment):
+    """(total + increment, its rounding error) with Kahan's compensation ``low`` carried from the
+    last sum: a float32 sum of 1e5 step increments stays within a few ulps instead of drifting
+    by up to 1e5 of them (the spin-up's speed and integrals over long budgets)."""
+    corrected = increment - low
+    new = total + corrected
+    return new, (new - total) - corrected
+
+
+def _spin_rate(params: Params):
+    """domega/dt [rad/s^2] of the wheel in the approach air stream, as a function of omega."""
+    return lambda omega: net_torque(params, params.approach.air_speed, omega) / params.tyre.inertia
+
+
+def _step(params: Params, n_steps):
+    return params.approach.time / jnp.asarray(n_steps, jnp.result_type(params.approach.time))
+
+
+def _rk4_step(rate, omega, dt):
+    """One classic RK4 step of domega/dt = rate(omega) from ``omega`` = (speed, its compensation,
+    :func:`compensated_sum`): (the new pair, the four stage speeds)."""
+    speed, low = omega
+    k1 = rate(speed)
+    w2 = speed + 0.5 * dt * k1
+    k2 = rate(w2)
+    w3 = speed + 0.5 * dt * k2
+    k3 = rate(w3)
+    w4 = speed + dt * k3
+    k4 = rate(w4)
+    increment = dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+    return compensated_sum(speed, low, increment), (speed, w2, w3, w4)
+
+
+def final_speed(params: Params, n_steps):
+    """The wheel speed at the end of ``approach.time`` [rad/s]: :func:`spin_up`'s steps without
+    its metrics, what the sizing iterates on (n_steps may be traced)."""
+    rate, dt = _spin_rate(params), _step(params, n_steps)
+    omega0 = params.approach.omega0 * jnp.ones_like(dt)
+    start = (omega0, jnp.zeros_like(omega0))
+    return jax.lax.fori_loop(0, n_steps, lambda _, omega: _rk4_step(rate, omega, dt)[0], start)[0]
+
+
 def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
     """Integrate I domega/dt = net torque over ``approach.time`` for one design (RK4, ``n_steps``
     equal steps).
@@ -197,11 +247,7 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
     """
     a = params.approach
     u = a.air_speed
-    inertia = params.tyre.inertia
-    dt = a.time / n_steps
-
-    def rate(omega):
-        return net_torque(params, u, omega) / inertia
+    rate, dt = _spin_rate(params), _step(params, n_steps)
 
     def sample(omega):
         out = turbine_output(params, u, omega)
@@ -209,38 +255,37 @@ def spin_up(params: Params, omega_target, n_steps: int, history: bool = False):
         return jnp.stack([out["torque_n_m"], out["cp"], out["power_w"], resist * omega])
 
     def step(carry, k):
-        omega, reached, integrals = carry
+        (omega, omega_low), reached, (integrals, integrals_low) = carry
         # the integrals ride along as RK4 quadratures of the stage speeds: fourth order like omega
-        stages = [omega]
-        k1 = rate(stages[-1])
-        stages.append(omega + 0.5 * dt * k1)
-        k2 = rate(stages[-1])
-        stages.append(omega + 0.5 * dt * k2)
-        k3 = rate(stages[-1])
-        stages.append(omega + dt * k3)
-        k4 = rate(stages[-1])
-        new = omega + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        (new, omega_low), stages = _rk4_step(rate, (omega, omega_low), dt)
         s1, s2, s3, s4 = (sample(w) for w in stages)
-        integrals = integrals + dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+        integrals, integrals_low = compensated_sum(
+            integrals, integrals_low, dt / 6.0 * (s1 + 2.0 * s2 + 2.0 * s3 + s4)
+        )
         crossing = jnp.isnan(reached) & (new >= omega_target)
         fraction = (omega_target - omega) / (new - omega)
         reached = jnp.where(crossing, (k + jnp.clip(fraction, 0.0, 1.0)) * dt, reached)
         out = jnp.stack([new, sample(new)[0]]) if history else None
-        return (new, reached, integrals), out
+        return ((new, omega_low), reached, (integrals, integrals_low)), out
 
     omega0 = a.omega0 * jnp.ones_like(dt)
     first = sample(omega0)
     reached0 = jnp.where(omega0 >= omega_target, 0.0, jnp.nan) * jnp.ones_like(dt)
-    init = (omega0, reached0, jnp.zeros_like(first))
-    steps = jnp.arange(n_steps, dtype=dt.dtype)
-    (omega, reached, integrals), trace = jax.lax.scan(step, init, steps)
+    zero = jnp.zeros_like(first)
+    init = ((omega0, jnp.zeros_like(omega0)), reached0, (zero, zero))
+    if history:
+        carry, trace = jax.lax.scan(step, init, jnp.arange(n_steps, dtype=dt.dtype))
+    else:  # n_steps may be traced: one compilation serves every count (refine_steps)
+        carry = jax.lax.fori_loop(0, n_steps, lambda k, c: step(c, k.astype(dt.dtype))[0], init)
+    (omega, _), reached, (integrals, _) = carry
     torque_int, cp_int, power_int, resist_work = integrals
     # the slope at the start and end speeds; where RK4 blew up (omega NaN) the end is the
     # terminal speed, towards which omega moves monotonically (a scalar autonomous ODE)
     terminal = terminal_omega(params)
     end_speed = jnp.where(jnp.isfinite(omega), omega, terminal)
     slope = jnp.maximum(jnp.abs(jax.grad(rate)(omega0)), jnp.abs(jax.grad(rate)(end_speed)))
-    status = jnp.where(slope * dt > RK4_STABILITY, 1, jnp.where(jnp.isfinite(omega), 0, 2))
+    finite = jnp.where(jnp.isfinite(omega), SPIN_OK, SPIN_NAN)
+    status = jnp.where(slope * dt > RK4_STABILITY, SPIN_UNSTABLE, finite)
     speed = params.landing.speed
     end = turbine_output(params, u, omega)
     metrics = {
@@ -296,8 +341,7 @@ def size_height(params: Params, omega_target, max_height, tolerance, n_steps, n_
     """
 
     def final(batch, height):
-        spin = jax.vmap(lambda p, h: spin_up(with_height(p, h), jnp.inf, n_steps)[0])
-        return spin(batch, height)["omega_final_rad_s"]
+        return jax.vmap(lambda p, h: final_speed(with_height(p, h), n_steps))(batch, height)
 
     n = omega_target.shape[0]
     grid = jnp.linspace(0.0, 1.0, n_scan, dtype=omega_target.dtype) * max_height
@@ -329,16 +373,23 @@ DESIGN_NAMES = (
 )
 
 
-@functools.lru_cache(maxsize=16)
-def spin_kernel(n_steps: int, history: bool = False):
-    """Jitted :func:`spin_up` over a batch: (Params (rows,), omega_target (rows,))."""
-    return jax.jit(jax.vmap(lambda p, w: spin_up(p, w, n_steps, history)))
+@functools.cache
+def spin_kernel():
+    """Jitted :func:`spin_up` metrics over a batch: (Params (rows,), omega_target (rows,),
+    n_steps), the step count traced, so that one compilation serves every count."""
+    return jax.jit(jax.vmap(lambda p, w, n: spin_up(p, w, n)[0], in_axes=(0, 0, None)))
 
 
 @functools.lru_cache(maxsize=16)
-def size_kernel(n_steps: int, n_scan: int, max_iter: int):
-    """Jitted :func:`size_height` over a batch."""
-    return jax.jit(lambda p, w, h, tol: size_height(p, w, h, tol, n_steps, n_scan, max_iter))
+def history_kernel(n_steps: int):
+    """Jitted :func:`spin_up` with its history (``n_steps`` + 1 samples) over a batch."""
+    return jax.jit(jax.vmap(lambda p, w: spin_up(p, w, n_steps, True)))
+
+
+@functools.lru_cache(maxsize=16)
+def size_kernel(n_scan: int, max_iter: int):
+    """Jitted :func:`size_height` over a batch, the step count traced as in :func:`spin_kernel`."""
+    return jax.jit(lambda p, w, h, tol, n: size_height(p, w, h, tol, n, n_scan, max_iter))
 
 
 def _chunks(table: pd.DataFrame, dtype, chunk_size: int):
@@ -392,15 +443,112 @@ def _frame(table: pd.DataFrame, skip: tuple[str, ...] = ()) -> pd.DataFrame:
     return table[list(dict.fromkeys(chosen))].copy()
 
 
+def refine_steps(evaluate: Callable[[np.ndarray | None, int], dict], n: int, n_steps: int,
+                 agree: Callable[[dict, dict, np.ndarray | None], np.ndarray]) -> dict:  # fmt: skip
+    """Results of ``n`` rows by step doubling: every row runs at ``n_steps`` and ``2 n_steps`` RK4
+    steps, and again at twice the steps while its last two runs disagree, up to
+    :data:`MAX_STEPS`. A row keeps its finest run, so its result depends on the row alone.
+
+    ``evaluate(rows, steps)`` gives the results of the rows ``rows`` (an index array; None: all)
+    at ``steps`` steps, a dict of per-row arrays (or of such dicts); ``agree(coarse, fine, rows)``
+    says per row whether two such results of those rows agree. Adds ``rk4_steps`` (the count of
+    the kept run) and ``converged`` (False where the last two runs still disagree at MAX_STEPS).
+    """
+    coarse = evaluate(None, n_steps)
+    steps = 2 * n_steps
+    out = evaluate(None, steps)
+    out["rk4_steps"] = np.full(n, steps)
+    out["converged"] = np.ones(n, bool)
+    again = np.flatnonzero(~agree(coarse, out, None))
+    while again.size:
+        if steps >= MAX_STEPS:
+            out["converged"][again] = False
+            break
+        steps = min(2 * steps, MAX_STEPS)
+        finer = evaluate(again, steps)
+        disagree = ~agree(_take(out, again), finer, again)
+        _assign(out, again, finer)
+        out["rk4_steps"][again] = steps
+        again = again[disagree]
+    return out
+
+
+def _take(results: dict, rows: np.ndarray) -> dict:
+    return {k: _take(v, rows) if isinstance(v, dict) else v[rows] for k, v in results.items()}
+
+
+def _assign(out: dict, rows: np.ndarray, result: dict) -> None:
+    for name, values in result.items():
+        if isinstance(values, dict):
+            _assign(out[name], rows, values)
+        else:
+            out[name][rows] = values
+
+
+def _subset(table: pd.DataFrame, rows: np.ndarray | None) -> pd.DataFrame:
+    if rows is None:
+        return table
+    sub = table.iloc[rows]
+    sub.attrs = table.attrs
+    return sub
+
+
+def _close(coarse, fine, floor) -> np.ndarray:
+    """|fine - coarse| <= SPIN_RTOL max(|fine|, floor), NaN agreeing with NaN only."""
+    both_nan = np.isnan(coarse) & np.isnan(fine)
+    with np.errstate(invalid="ignore"):
+        near = np.abs(fine - coarse) <= SPIN_RTOL * np.maximum(np.abs(fine), floor)
+    return both_nan | near
+
+
+def spins_agree(coarse: dict, fine: dict, budget: np.ndarray) -> np.ndarray:
+    """Per row: two spin-ups (:func:`spin_fixed_steps` results) at different step counts agree,
+    i.e. both fail alike with a non-finite result (``nan``: more steps would not help), or
+    neither is ``unstable`` and the final speed (floor: the bearing's sign scale), the works
+    (their common scale, floor 1 J) and the time to target (scale: the time budget ``budget``
+    [s]) are within SPIN_RTOL. The time means are quadratures on the same steps as the works."""
+    both_nan = (coarse["status"] == SPIN_NAN) & (fine["status"] == SPIN_NAN)
+    stable = (coarse["status"] != SPIN_UNSTABLE) & (fine["status"] != SPIN_UNSTABLE)
+    work = np.maximum(np.abs(fine["turbine_work_j"]), np.abs(fine["resisting_work_j"]))
+    near = (
+        _close(coarse["omega_final_rad_s"], fine["omega_final_rad_s"], BEARING_SIGN_SCALE)
+        & _close(coarse["turbine_work_j"], fine["turbine_work_j"], np.maximum(work, 1.0))
+        & _close(coarse["resisting_work_j"], fine["resisting_work_j"], np.maximum(work, 1.0))
+        & _close(coarse["time_to_target_s"], fine["time_to_target_s"], budget)
+    )
+    return both_nan | (stable & near)
+
+
 def run_spin(table: pd.DataFrame, omega_target: np.ndarray, *, dtype, n_steps: int,
              chunk_size: int = 4096) -> dict[str, np.ndarray]:  # fmt: skip
-    """:func:`spin_up` on every row of a resolved table: metric name -> (rows,) array."""
+    """:func:`spin_up` on every row of a resolved table by step doubling from ``n_steps``
+    (:func:`refine_steps`): metric name -> (rows,) array, with ``rk4_steps``; ``status``
+    not_converged where the runs still disagree at MAX_STEPS."""
+    budget = table["approach.time"].to_numpy()
+
+    def evaluate(rows, steps):
+        target = omega_target if rows is None else omega_target[rows]
+        return spin_fixed_steps(_subset(table, rows), target, dtype, steps, chunk_size)
+
+    def agree(coarse, fine, rows):
+        return spins_agree(coarse, fine, budget if rows is None else budget[rows])
+
+    spun = refine_steps(evaluate, len(table), n_steps, agree)
+    settled = spun["converged"] | (spun["status"] != SPIN_OK)
+    spun["status"] = np.where(settled, spun["status"], SPIN_NOT_CONVERGED)
+    return spun
+
+
+def spin_fixed_steps(table: pd.DataFrame, omega_target: np.ndarray, dtype, n_steps: int,
+             chunk_size: int) -> dict[str, np.ndarray]:  # fmt: skip
+    """:func:`spin_up` at ``n_steps`` steps on every row (no step doubling): metric name ->
+    (rows,) array, with ``status``."""
     n = len(table)
     out = {name: np.full(n, np.nan) for name in SPIN_METRICS}
     out["status"] = np.zeros(n, np.int32)
-    kernel = spin_kernel(n_steps)
+    kernel = spin_kernel()
     for rows, padded, batch in _chunks(table, dtype, chunk_size):
-        metrics, _ = kernel(batch, jnp.asarray(omega_target[padded], dtype))
+        metrics = kernel(batch, jnp.asarray(omega_target[padded], dtype), n_steps)
         for name, values in jax.device_get(metrics).items():
             out[name][rows] = np.asarray(values)[: rows.size]
     return out
@@ -421,7 +569,7 @@ def simulate_turbine(
     *,
     target_omega=None,
     target_prespin=None,
-    n_steps: int = 450,
+    n_steps: int = 225,
     preset: str = "default",
     params: str | Path | dict | None = None,
     overrides: dict | None = None,
@@ -436,10 +584,14 @@ def simulate_turbine(
         target_omega, target_prespin: optional target (one value or one per row) for
             ``time_to_target_s``, ``required_torque_n_m`` (constant acceleration to the target
             within the budget) and ``reached_target`` (NaN, NaN and False without one).
-        n_steps: RK4 steps over ``approach.time``.
+        n_steps: RK4 steps over ``approach.time`` of each row's first run: it runs again at
+            twice the steps, and again while the last two runs disagree (step doubling up to
+            :data:`MAX_STEPS`, :func:`refine_steps`); the finest run is kept.
 
     Returns:
-        DataFrame: the design inputs, :data:`SPIN_METRICS`, ``status`` (ok, unstable, nan), ``ok``.
+        DataFrame: the design inputs, :data:`SPIN_METRICS`, ``rk4_steps`` (the count of the
+        kept run), ``status`` (ok, unstable, nan, not_converged: the last two runs still differ
+        at MAX_STEPS), ``ok``.
     """
     n_steps = check_count("n_steps", n_steps, 10, 100_000)
     dtype = np.dtype(resolve_dtype(precision))
@@ -454,6 +606,7 @@ def spin_frame(table: pd.DataFrame, omega_target: np.ndarray, *, dtype, n_steps:
     spun = run_spin(table, omega_target, dtype=dtype, n_steps=n_steps, chunk_size=chunk_size)
     frame = _frame(table)
     _spin_columns(frame, spun, omega_target)
+    frame["rk4_steps"] = spun["rk4_steps"]
     frame["status"] = np.asarray(SPIN_STATUS, dtype=object)[spun["status"]]
     frame["ok"] = frame["status"] == "ok"
     return frame
@@ -467,7 +620,7 @@ def turbine_history(designs: Any = None, *, n_steps: int = 450, preset: str = "d
     dtype = np.dtype(resolve_dtype(precision))
     table = build_table(designs, preset=preset, params=params, overrides=overrides)
     batch = params_batch(table, dtype)
-    _, history = spin_kernel(n_steps, True)(batch, jnp.full(len(table), jnp.inf, dtype))
+    _, history = history_kernel(n_steps)(batch, jnp.full(len(table), jnp.inf, dtype))
     history = {k: np.asarray(v) for k, v in jax.device_get(history).items()}
     budget = table["approach.time"].to_numpy()[:, None]
     history["time_s"] = budget * np.linspace(0.0, 1.0, n_steps + 1)[None, :]
@@ -485,24 +638,54 @@ def check_sizing(max_height: float, tolerance: float) -> tuple[float, float]:
 def size_table(table: pd.DataFrame, omega_target: np.ndarray, *, dtype, max_height: float,
                tolerance: float, n_steps: int, n_scan: int, max_iter: int,
                chunk_size: int = 4096) -> dict[str, np.ndarray]:  # fmt: skip
-    """:func:`size_height` on every row, then :func:`spin_up` at the sized height."""
+    """:func:`size_height` on every row, then :func:`spin_up` at the sized height, both at one
+    step count found by step doubling from ``n_steps`` (:func:`refine_steps`): two runs agree
+    where their statuses match, and their heights within ``tolerance`` (sized rows) or their
+    spin-ups of the tallest rotor (:func:`spins_agree`, unreachable rows); an unstable spin-up
+    never agrees. Status not_converged where they still disagree at MAX_STEPS."""
+    budget = table["approach.time"].to_numpy()
+
+    def evaluate(rows, steps):
+        target = omega_target if rows is None else omega_target[rows]
+        return _size_at(_subset(table, rows), target, dtype, max_height, tolerance, steps,
+                        n_scan, max_iter, chunk_size)  # fmt: skip
+
+    def agree(coarse, fine, rows):
+        status = fine["status"]
+        spins = spins_agree(coarse["spin"], fine["spin"], budget if rows is None else budget[rows])
+        with np.errstate(invalid="ignore"):
+            heights = np.abs(fine["height_m"] - coarse["height_m"]) <= tolerance
+        # a search that ran out of iterations, or a non-finite row: more steps would not help
+        settled = np.where(np.isin(status, (SOLVED, SAFE_AT_START)), heights,
+                           np.where(status == UNREACHABLE, spins, status != UNSTABLE))  # fmt: skip
+        return (coarse["status"] == status) & settled
+
+    sized = refine_steps(evaluate, len(table), n_steps, agree)
+    fine = np.isin(sized["status"], (SOLVED, SAFE_AT_START, UNREACHABLE))
+    sized["status"] = np.where(~sized["converged"] & fine, NOT_CONVERGED, sized["status"])
+    return sized
+
+
+def _size_at(table: pd.DataFrame, omega_target: np.ndarray, dtype, max_height: float,
+             tolerance: float, n_steps: int, n_scan: int, max_iter: int,
+             chunk_size: int) -> dict[str, np.ndarray]:  # fmt: skip
     n = len(table)
     height = np.full(n, np.nan)
     iterations = np.zeros(n, np.int32)
     status = np.full(n, FAILED, np.int32)
-    kernel = size_kernel(n_steps, n_scan, max_iter)
+    kernel = size_kernel(n_scan, max_iter)
     for rows, padded, batch in _chunks(table, dtype, chunk_size):
         result = kernel(batch, jnp.asarray(omega_target[padded], dtype),
-                        dtype.type(max_height), dtype.type(tolerance))  # fmt: skip
+                        dtype.type(max_height), dtype.type(tolerance), n_steps)  # fmt: skip
         h, _, it, st = (np.asarray(v)[: rows.size] for v in jax.device_get(result))
         height[rows], iterations[rows], status[rows] = h, it, st
     sized = table.copy()
     sized["turbine.height"] = height
     sized.attrs = table.attrs
-    spun = run_spin(sized, omega_target, dtype=dtype, n_steps=n_steps, chunk_size=chunk_size)
-    spin_failed = spun["status"] != 0
-    status = np.where(spin_failed & (status != UNREACHABLE),
-                      np.where(spun["status"] == 1, UNSTABLE, FAILED), status)  # fmt: skip
+    spun = spin_fixed_steps(sized, omega_target, dtype, n_steps, chunk_size)
+    spin_failed = (spun["status"] != SPIN_OK) & (status != UNREACHABLE)
+    spin_status = np.where(spun["status"] == SPIN_UNSTABLE, UNSTABLE, FAILED)
+    status = np.where(spin_failed, spin_status, status)
     return {"height_m": height, "iterations": iterations, "status": status, "spin": spun}
 
 
@@ -513,7 +696,7 @@ def size_turbine(
     target_prespin=None,
     max_height: float = 2.0,
     tolerance: float = 1e-4,
-    n_steps: int = 450,
+    n_steps: int = 225,
     n_scan: int = 8,
     max_iter: int = 40,
     preset: str = "default",
@@ -530,10 +713,12 @@ def size_turbine(
         target_prespin: target pre-spin fraction of the row's touchdown speed (omega = p v / R).
         max_height: tallest rotor considered [m]; rows that need more are ``unreachable``.
         tolerance: on the height [m]; the answer is the safe end of the final bracket.
+        n_steps: RK4 steps of the first run, as in :func:`simulate_turbine` (sizing and
+            spin-up at one count, ``rk4_steps``; :func:`size_table`).
 
     Returns:
         DataFrame: design inputs (the row's height is ignored), ``target_omega_rad_s``,
-        ``height_m``, ``iterations``, ``status`` (solved, safe_at_zero, unreachable,
+        ``height_m``, ``iterations``, ``rk4_steps``, ``status`` (solved, safe_at_zero, unreachable,
         not_converged, unstable, nan), ``ok``, and the :data:`SPIN_METRICS` of the sized rotor
         (of a ``max_height`` rotor where the target is unreachable; ``height_m`` is NaN there).
     """
@@ -561,6 +746,7 @@ def size_frame(table: pd.DataFrame, omega_target: np.ndarray, **options) -> pd.D
     frame["status"] = np.asarray(SIZE_STATUS, dtype=object)[sized["status"]]
     frame["ok"] = np.isin(frame["status"], ("solved", "safe_at_zero"))
     _spin_columns(frame, sized["spin"], omega_target)
+    frame["rk4_steps"] = sized["rk4_steps"]
     return frame
 
 
@@ -584,7 +770,7 @@ def turbine_for_landing(
     prespin_tolerance: float = 1e-3,
     max_height: float = 2.0,
     height_tolerance: float = 1e-4,
-    n_steps: int = 450,
+    n_steps: int = 225,
     preset: str = "default",
     params: str | Path | dict | None = None,
     overrides: dict | None = None,
@@ -600,7 +786,8 @@ def turbine_for_landing(
     Returns:
         DataFrame: landing and design inputs, ``min_prespin``, ``prespin_status``,
         ``target_omega_rad_s``, ``height_m``, ``sizing_status``, ``omega_final_rad_s``,
-        ``prespin_final``, ``spin_torque_n_m``, the touchdown's ``peak_temp_c`` and ``wear_g``,
+        ``prespin_final``, ``spin_torque_n_m``, ``rk4_steps`` (of the sizing:
+        :func:`size_table`), the touchdown's ``peak_temp_c`` and ``wear_g``,
         ``peak_margin_k`` (t_crit - peak), ``status`` (the first of prespin / sizing /
         touchdown statuses that is not fine, else ``ok``) and ``ok``.
     """
@@ -662,6 +849,7 @@ def landing_frame(table: pd.DataFrame, *, dtype, t_crit: float, p_max: float,
     frame["cp_mean"] = np.where(fitted, sized["spin"]["cp_mean"], np.nan)
     frame["torque_mean_n_m"] = np.where(fitted, sized["spin"]["torque_mean_n_m"], np.nan)
     frame["spin_torque_n_m"] = np.where(fitted, rotor, np.nan)
+    frame["rk4_steps"] = sized["rk4_steps"]
     frame["peak_temp_c"] = np.where(fitted, touchdown["peak_temp_c"].to_numpy(), np.nan)
     frame["wear_g"] = np.where(fitted, touchdown["wear_g"].to_numpy(), np.nan)
     frame["peak_margin_k"] = t_crit - frame["peak_temp_c"]

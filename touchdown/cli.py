@@ -306,7 +306,11 @@ def build_parser() -> argparse.ArgumentParser:
     tur.add_argument("--t-crit", type=float, default=200.0, help="with min: [degC] (200)")
     tur.add_argument("--max-height", type=float, default=2.0, help="tallest rotor [m] (2)")
     tur.add_argument("--tolerance", type=float, default=1e-4, help="on the height [m] (1e-4)")
-    tur.add_argument("--steps", type=int, default=450, help="RK4 steps over --time (450)")
+    tur.add_argument(
+        "--steps", type=int, default=225,
+        help="RK4 steps over --time of each row's first run (225); it runs again at twice the "
+        "steps, and again while the last two runs differ (docs/approach.md)",
+    )  # fmt: skip
     _add_common(tur)
     cal = sub.add_parser(
         "calibrate",
