@@ -525,8 +525,9 @@ def prespin(args) -> dict:
 
 
 def turbine(args) -> dict:
-    """The approach phase: spin-ups (450 RK4 steps over 45 s) and the sizing solver, 4096
-    designs (air speed 60-100 m/s x rotor configurations), float32."""
+    """The approach phase: spin-ups (step doubling from 225 RK4 steps over 45 s, the default:
+    every row here runs at 225 and 450) and the sizing solver, 4096 designs (air speed 60-100 m/s
+    x rotor configurations), float32."""
     from touchdown import approach
 
     rng = np.random.default_rng(5)
@@ -547,9 +548,9 @@ def turbine(args) -> dict:
     table = td.build_table(rows)
     dtype = np.dtype("float32")
     target = np.full(n, 60.0)
-    spin = lambda: approach.run_spin(table, target, dtype=dtype, n_steps=450)  # noqa: E731
+    spin = lambda: approach.run_spin(table, target, dtype=dtype, n_steps=225)  # noqa: E731
     size = lambda: approach.size_table(  # noqa: E731
-        table, target, dtype=dtype, max_height=2.0, tolerance=1e-4, n_steps=450, n_scan=8,
+        table, target, dtype=dtype, max_height=2.0, tolerance=1e-4, n_steps=225, n_scan=8,
         max_iter=40,
     )  # fmt: skip
     spin()  # compile

@@ -6,7 +6,8 @@
 ``touchdown``: the ten numeric scenario inputs (speed, sink rate, pre-spin, mass, mu, the three
 temperatures, the drive torque, the inflation pressure) and the seven surfaces, drawn over their
 allowed ranges, simulated for 0.3 s with each friction model. ``approach``: the 17 numeric
-``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (450 RK4 steps).
+``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (step doubling from
+225 RK4 steps), each ``ok`` row checked against a run at 4x its steps.
 ``parameters`` (not run by default): every numeric touchdown parameter at once (gear, tyre,
 friction, thermal, wear), with report_depth kept inside the grid and Burckhardt's C3 at most its
 full-slip bound (both refused otherwise), thermally unstable rows left out, mechanically
@@ -98,6 +99,30 @@ def summary(frame: pd.DataFrame, metrics) -> dict:
     return out
 
 
+def off_finer(rows: pd.DataFrame, spun: pd.DataFrame, rtol: float = 1e-4) -> dict:
+    """Of the ``ok`` spin-ups, how many differ from a run at 4x their steps by more than ``rtol``
+    (final speed: of its value, floor 0.1 rad/s; works: of the larger work, floor 1 J), and the
+    largest such difference."""
+    from touchdown import approach
+
+    table = td.build_table(rows)
+    ok = spun["ok"].to_numpy()
+    worst = {"omega_final_rad_s": 0.0, "turbine_work_j": 0.0, "resisting_work_j": 0.0}
+    off = np.zeros(len(spun), bool)
+    for steps in np.unique(spun["rk4_steps"][ok]):
+        idx = np.flatnonzero(ok & (spun["rk4_steps"].to_numpy() == steps))
+        finer = approach.spin_fixed_steps(table.iloc[idx], np.full(idx.size, np.inf),
+                                          np.dtype("float32"), 4 * int(steps), 4096)  # fmt: skip
+        work = np.maximum(np.abs(finer["turbine_work_j"]), np.abs(finer["resisting_work_j"]))
+        for name, floor in (("omega_final_rad_s", 0.1), ("turbine_work_j", 1.0),
+                            ("resisting_work_j", 1.0)):  # fmt: skip
+            scale = np.maximum(np.abs(finer[name]) if name == "omega_final_rad_s" else work, floor)
+            error = np.abs(spun[name].to_numpy()[idx] - finer[name]) / scale
+            worst[name] = max(worst[name], float(error.max()))
+            off[idx] |= error > rtol
+    return {"rows": int(off.sum()), "largest": worst}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--rows", type=int, default=1024)
@@ -112,8 +137,13 @@ def main() -> None:
             results[f"touchdown_{model}"] = summary(out, ("peak_temp_c", "wear_g"))
             print(json.dumps({model: results[f"touchdown_{model}"]}), flush=True)
     if "approach" in args.only:
-        out = td.simulate_turbine(approach_rows(args.rows))
+        rows = approach_rows(args.rows)
+        out = td.simulate_turbine(rows)
         results["approach"] = summary(out, ("omega_final_rad_s", "terminal_omega_rad_s"))
+        results["approach"]["rk4_steps"] = {
+            int(k): int(v) for k, v in out["rk4_steps"].value_counts().sort_index().items()
+        }
+        results["approach"]["ok_rows_off_4x_steps"] = off_finer(rows, out)
         print(json.dumps({"approach": results["approach"]}), flush=True)
     if "parameters" in args.only:
         out = run_marking_unstable(parameter_rows(args.rows), {"numerics.t_end": 0.3})
