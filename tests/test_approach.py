@@ -183,6 +183,20 @@ def test_float32_spin_up_over_max_steps_keeps_float32_accuracy():
         np.testing.assert_allclose(single[name], double[name], rtol=1e-6, err_msg=name)
 
 
+def test_history_is_the_fixed_count_spin_up_and_says_when_it_is_unstable():
+    """turbine_history at 450 steps: the default design's speed ends where simulate_turbine's
+    does (which keeps 450 steps for it), starts at omega0, and its times span the budget; STIFF,
+    whose step is too long at 450, is marked unstable in the history too."""
+    history = ap.turbine_history([{}, STIFF], n_steps=450)
+    assert history["omega_rad_s"].shape == (2, 451)
+    assert list(history["status"]) == ["ok", "unstable"]
+    spun = ap.simulate_turbine([{}])
+    assert spun["rk4_steps"][0] == 450
+    assert history["omega_rad_s"][0, -1] == pytest.approx(spun["omega_final_rad_s"][0], rel=1e-12)
+    assert history["omega_rad_s"][0, 0] == 0.0
+    np.testing.assert_allclose(history["time_s"][:, -1], [45.0, STIFF["approach.time"]])
+
+
 def test_step_doubling_stops_each_row_at_its_first_agreeing_pair_or_at_max_steps():
     """Rows whose result stops changing at 450, 900 and 3600 steps keep 900, 1800 and 7200 (the
     first pair that agrees); a row that never settles ends at MAX_STEPS, not converged. Only

@@ -614,14 +614,17 @@ def spin_frame(table: pd.DataFrame, omega_target: np.ndarray, *, dtype, n_steps:
 
 def turbine_history(designs: Any = None, *, n_steps: int = 450, preset: str = "default",
                     params=None, overrides=None, precision: str | None = None) -> dict:  # fmt: skip
-    """Time histories of the spin-up: ``time_s``, ``omega_rad_s``, ``torque_n_m`` (rotor), each
-    ``(rows, n_steps + 1)``."""
+    """Time histories of the spin-up at a fixed ``n_steps`` (no step doubling): ``time_s``,
+    ``omega_rad_s``, ``torque_n_m`` (rotor), each ``(rows, n_steps + 1)``, and ``status``
+    ``(rows,)``, the run's own (ok, unstable, nan): an unstable history is not to be read, and
+    :func:`simulate_turbine`'s ``rk4_steps`` says the count that an accurate one needs."""
     n_steps = check_count("n_steps", n_steps, 10, 100_000)
     dtype = np.dtype(resolve_dtype(precision))
     table = build_table(designs, preset=preset, params=params, overrides=overrides)
     batch = params_batch(table, dtype)
-    _, history = history_kernel(n_steps)(batch, jnp.full(len(table), jnp.inf, dtype))
+    metrics, history = history_kernel(n_steps)(batch, jnp.full(len(table), jnp.inf, dtype))
     history = {k: np.asarray(v) for k, v in jax.device_get(history).items()}
+    history["status"] = np.asarray(SPIN_STATUS, dtype=object)[np.asarray(metrics["status"])]
     budget = table["approach.time"].to_numpy()[:, None]
     history["time_s"] = budget * np.linspace(0.0, 1.0, n_steps + 1)[None, :]
     return history
