@@ -191,8 +191,10 @@ def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
         SMALL_FIXED
         + '"gear.strut_damping" = 1e6\n[axes."gear.wheel_mass"]\nvalues = [184.4, 2.0]\n'
     )
-    run_sweep(load_spec(write(tmp_path, text, "gear.toml")), tmp_path / "gear", quiet=True)
+    spec = load_spec(write(tmp_path, text, "gear.toml"))
+    manifest = run_sweep(spec, tmp_path / "gear", history=(1,), quiet=True)
     assert list(read_dataset(tmp_path / "gear")["status"]) == ["ok", "unstable"]
+    assert manifest["histories"]["1"].startswith("not run: the thermal or mechanical step")
 
 
 def test_shard_union_equals_the_full_run(tmp_path):

@@ -552,7 +552,7 @@ def _write_histories(out, tables, cases, dtype, base_meta) -> dict[str, str]:
     for case in sorted(set(int(c) for c in cases)):
         table = tables.rows(slice(case, case + 1))
         if unstable_rows(table)[0]:
-            written[str(case)] = "not run: the thermal step is unstable for this row"
+            written[str(case)] = "not run: the thermal or mechanical step is unstable for this row"
             continue
         series = history_rows(table, dtype=dtype)[0]
         columns, meta = {}, {**base_meta, "touchdown.case_id": str(case)}
