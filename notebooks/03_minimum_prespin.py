@@ -47,7 +47,7 @@ design = design_prespin(
     t_crit=200.0,
     target=0.1 if SMALL else 0.01,
     check=landings[1000 : 1000 + 4 * size],
-    curve_points=5 if SMALL else 11,
+    curve_points=5 if SMALL else 16,  # 0.1 apart over [0, 1.5]
     overrides=NUMERICS,
 )
 print(
@@ -60,5 +60,6 @@ plot.save(figure, FIGURES / "03_robust_design_tradeoff")
 # %% [markdown]
 # Reading: with the whole wheel spun, about a tenth to a third of the ground speed keeps the
 # tread below 200 °C over the envelope; with only the rim spun it takes two to four times more,
-# and the fast, hard landings cannot be kept cool at all. The thesis's "50 % is enough" is the
-# rim-only answer for the nominal landing.
+# and the fast, hard landings need the rim over-spun, faster than the ground (p > 1; the solver
+# looks up to p_max = 1.5). The thesis's "50 % is enough" is the rim-only answer for the nominal
+# landing.

@@ -41,6 +41,18 @@ def test_safe_and_unreachable_rows_are_reported():
     assert cool["status"] == "safe_at_zero" and cool["min_prespin"] == 0.0 and cool["converged"]
 
 
+def test_the_default_range_reaches_over_spin():
+    # MODEL.md section 12: p_max = 1.5 by default; a rim-only pre-spin can need more than 1
+    rim_only = {**SMALL, "tyre.wheel_model": "ring", "tyre.prespin_mode": "rim_only"}
+    peak = td.simulate([{"prespin": 1.0}, {"prespin": 1.5}], overrides=rim_only)["peak_temp_c"]
+    t_crit = 0.5 * (peak[0] + peak[1])  # too hot at 1, safe at 1.5
+    over = min_prespin([{}], t_crit=t_crit, overrides=rim_only).iloc[0]
+    assert over["status"] == "solved" and 1.0 < over["min_prespin"] < 1.5
+    assert over["peak_temp_at_min_c"] <= t_crit
+    capped = min_prespin([{}], t_crit=t_crit, p_max=1.0, overrides=rim_only).iloc[0]
+    assert capped["status"] == "unreachable" and capped["min_prespin"] == 1.0
+
+
 def test_both_prespin_modes_side_by_side_and_bad_input(capsys):
     ring = {**SMALL, "tyre.wheel_model": "ring"}
     out = min_prespin(

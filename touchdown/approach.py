@@ -36,6 +36,7 @@ import pandas as pd
 from touchdown._roots import NOT_CONVERGED, SAFE_AT_START, SOLVED, UNREACHABLE, search
 from touchdown.batch import _bucket, params_batch, resolve_dtype, results_frame, run_table
 from touchdown.params import Params
+from touchdown.prespin import P_MAX, PRESPIN_STATUS, check_options, solve_table
 from touchdown.scenarios import InputError, build_table, check_count, check_scalar, unstable_rows
 
 GRAVITY = 9.81  # m/s^2
@@ -769,7 +770,7 @@ def turbine_for_landing(
     landings: Any = None,
     *,
     t_crit: float = 200.0,
-    p_max: float = 1.0,
+    p_max: float = P_MAX,
     prespin_tolerance: float = 1e-3,
     max_height: float = 2.0,
     height_tolerance: float = 1e-4,
@@ -794,8 +795,6 @@ def turbine_for_landing(
         ``peak_margin_k`` (t_crit - peak), ``status`` (the first of prespin / sizing /
         touchdown statuses that is not fine, else ``ok``) and ``ok``.
     """
-    from touchdown.prespin import check_options
-
     t_crit, p_max, prespin_tolerance = check_options(t_crit, p_max, prespin_tolerance)
     max_height, height_tolerance = check_sizing(max_height, height_tolerance)
     n_steps = check_count("n_steps", n_steps, 10, 100_000)
@@ -811,8 +810,6 @@ def landing_frame(table: pd.DataFrame, *, dtype, t_crit: float, p_max: float,
                   prespin_tolerance: float, max_height: float, height_tolerance: float,
                   n_steps: int, chunk_size: int, devices: int | None) -> pd.DataFrame:  # fmt: skip
     """:func:`turbine_for_landing` on a resolved table, options checked."""
-    from touchdown.prespin import PRESPIN_STATUS, solve_table
-
     solved = solve_table(table, t_crit=t_crit, p_max=p_max, tolerance=prespin_tolerance,
                          n_scan=6, max_iter=30, dtype=dtype, chunk_size=chunk_size,
                          devices=devices)  # fmt: skip

@@ -14,6 +14,7 @@ import sys
 from typing import Any
 
 from touchdown.params import REGISTRY
+from touchdown.prespin import P_MAX
 from touchdown.scenarios import InputError, check_count, check_name
 from touchdown.sensitivity import DEFAULT_METRICS
 from touchdown.surfaces import SURFACES
@@ -274,7 +275,9 @@ def build_parser() -> argparse.ArgumentParser:
             f"--{option.replace('_', '-')}", dest=option, metavar="LIST", help=RUN_LISTS[option][1]
         )
     pre.add_argument("--t-crit", type=float, default=200.0, help="critical temperature [degC]")
-    pre.add_argument("--p-max", type=float, default=1.0, help="largest pre-spin (default 1)")
+    pre.add_argument(
+        "--p-max", type=float, default=P_MAX, help=f"largest pre-spin (default {P_MAX:g})"
+    )
     pre.add_argument("--tolerance", type=float, default=1e-3, help="on the pre-spin (1e-3)")
     pre.add_argument(
         "--modes",
@@ -753,14 +756,14 @@ def _turbine(args) -> str:
     if mode == "landing":
         from touchdown.prespin import check_options
 
-        check_options(args.t_crit, 1.0, 1e-3)
+        check_options(args.t_crit, P_MAX, 1e-3)
     approach.check_sizing(args.max_height, args.tolerance)
     check_count("--steps", args.steps, 10, 100_000)
 
     def evaluate(table, dtype):
         if mode == "landing":
             return approach.landing_frame(
-                table, dtype=dtype, t_crit=args.t_crit, p_max=1.0, prespin_tolerance=1e-3,
+                table, dtype=dtype, t_crit=args.t_crit, p_max=P_MAX, prespin_tolerance=1e-3,
                 max_height=args.max_height, height_tolerance=args.tolerance,
                 n_steps=args.steps, chunk_size=1024, devices=args.devices,
             )  # fmt: skip

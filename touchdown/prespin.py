@@ -46,6 +46,9 @@ PRESPIN_STATUS = ("solved", "safe_at_zero", "unreachable", "not_converged", "uns
 SAFE_AT_ZERO = SAFE_AT_START  # the search's codes, then one of this module's
 UNSTABLE = 4
 RESULT_COLUMNS = ("min_prespin", "peak_temp_at_min_c", "iterations", "converged", "status")
+#: default largest pre-spin considered (MODEL.md section 12): the wheel may be over-spun, and a
+#: rim-only pre-spin needs more than 1 on fast, hard landings
+P_MAX = 1.5
 
 
 @functools.lru_cache(maxsize=16)
@@ -149,7 +152,7 @@ def min_prespin(
     scenarios: Any = None,
     *,
     t_crit: float = 200.0,
-    p_max: float = 1.0,
+    p_max: float = P_MAX,
     tolerance: float = 1e-3,
     n_scan: int = 6,
     max_iter: int = 30,
@@ -252,7 +255,7 @@ def design_prespin(
     target: float = 0.01,
     sharpness: float = 2.0,
     parametrisation: str = "fraction",
-    p_max: float = 1.0,
+    p_max: float = P_MAX,
     max_iter: int = 30,
     check: Any = None,
     curve_points: int = 11,
