@@ -406,6 +406,8 @@ def test_cli_turbine_modes(capsys):
     assert "--shield = 'maybe' is not allowed: must be yes or no" in capsys.readouterr().err
     assert main(["turbine", "--target-prespin", "min", "--height", "0.3"]) == 2
     assert "leave out --height" in capsys.readouterr().err
+    assert main(["turbine", "--target-prespin", "min", "--p-max", "2.5"]) == 2
+    assert "p_max = 2.5 is not allowed: must be in (0, 2]" in capsys.readouterr().err
 
 
 def test_turbine_sweep_file_writes_parquet(tmp_path, capsys):

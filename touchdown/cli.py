@@ -307,6 +307,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="target pre-spin fraction of --speed, or `min`: the landing's minimum pre-spin",
     )
     tur.add_argument("--t-crit", type=float, default=200.0, help="with min: [degC] (200)")
+    tur.add_argument(
+        "--p-max", type=float, default=P_MAX, help=f"with min: largest pre-spin ({P_MAX:g})"
+    )
     tur.add_argument("--max-height", type=float, default=2.0, help="tallest rotor [m] (2)")
     tur.add_argument("--tolerance", type=float, default=1e-4, help="on the height [m] (1e-4)")
     tur.add_argument(
@@ -756,14 +759,14 @@ def _turbine(args) -> str:
     if mode == "landing":
         from touchdown.prespin import check_options
 
-        check_options(args.t_crit, P_MAX, 1e-3)
+        check_options(args.t_crit, args.p_max, 1e-3)
     approach.check_sizing(args.max_height, args.tolerance)
     check_count("--steps", args.steps, 10, 100_000)
 
     def evaluate(table, dtype):
         if mode == "landing":
             return approach.landing_frame(
-                table, dtype=dtype, t_crit=args.t_crit, p_max=P_MAX, prespin_tolerance=1e-3,
+                table, dtype=dtype, t_crit=args.t_crit, p_max=args.p_max, prespin_tolerance=1e-3,
                 max_height=args.max_height, height_tolerance=args.tolerance,
                 n_steps=args.steps, chunk_size=1024, devices=args.devices,
             )  # fmt: skip
@@ -830,7 +833,7 @@ def _turbine(args) -> str:
         return evaluate(chunk, dtype)
 
     options = {"mode": mode, "target_omega": omega, "target_prespin": prespin,
-               "t_crit": args.t_crit, "max_height": args.max_height,
+               "t_crit": args.t_crit, "p_max": args.p_max, "max_height": args.max_height,
                "tolerance": args.tolerance, "steps": args.steps}  # fmt: skip
     return _solver_dataset(args, spec, evaluate_chunk, f"turbine {json.dumps(options)}")
 
