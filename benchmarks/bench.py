@@ -11,8 +11,9 @@ pre-spin, reverse-mode gradient in a parameter vector, as ratios to the primal),
 bandwidth and FMA rate of this machine, the stencil's achieved share), ``scaling`` (one vs all
 local devices), ``breakdown`` (the same rows on a tiny and on larger grids: mechanics against
 field), ``sub_batches`` (rows/s against each device's sub-batch size), ``prespin`` (the
-minimum-pre-spin solver), ``turbine`` (approach spin-ups and the rotor sizing solver),
-``design`` (a sweep's work before it simulates: resolving and checking a 1 000 000-row grid). Every
+minimum-pre-spin solver, per precision, warm), ``turbine`` (approach spin-ups and the rotor
+sizing solver), ``design`` (a sweep's work before it simulates: resolving and checking a
+1 000 000-row grid). Every
 timing blocks on the result; compile time is measured by lowering and compiling ahead of time.
 
 The rows are the default (calibrated) preset's, except where the NumPy reference runs: it covers
@@ -507,20 +508,28 @@ def sub_batches(args) -> list[dict]:
 
 
 def prespin(args) -> dict:
-    if not hasattr(td, "min_prespin"):
-        out = {"skipped": "touchdown.min_prespin does not exist yet (issue 7)"}
-    else:
-        rows = envelope(1024, seed=3)
-        td.min_prespin(rows[:8])  # compile
+    """The minimum-pre-spin solver on 1024 envelope rows (tolerance 1e-3, t_crit 200 degC, the
+    default p_max), per precision: rows/s after a warm-up call of the same batch size (t_crit
+    1000 degC: every row safe at zero, so it runs the scan and one jvp; its time, compilation
+    included, is reported apart)."""
+    rows = envelope(1024, seed=3)
+    out = {}
+    for precision in args.precisions.split(","):
         start = time.perf_counter()
-        solved = td.min_prespin(rows, tolerance=1e-3)
+        td.min_prespin(rows, t_crit=1000.0, precision=precision)  # compiles the 1024-row kernel
+        warmup = time.perf_counter() - start
+        start = time.perf_counter()
+        solved = td.min_prespin(rows, tolerance=1e-3, precision=precision)
         elapsed = time.perf_counter() - start
-        out = {
+        out[precision] = {
             "rows": len(rows),
             "rows_per_s": round(len(rows) / elapsed, 1),
+            "compile_and_warmup_s": round(warmup, 1),
             "converged": int(solved["converged"].sum()),
+            "iterations_mean": round(float(solved["iterations"].mean()), 2),
+            "iterations_max": int(solved["iterations"].max()),
         }
-    print(json.dumps({"prespin": out}), flush=True)
+        print(json.dumps({"prespin": {precision: out[precision]}}), flush=True)
     return out
 
 
