@@ -13,8 +13,8 @@ local devices), ``breakdown`` (the same rows on a tiny and on larger grids: mech
 field), ``sub_batches`` (rows/s against each device's sub-batch size), ``prespin`` (the
 minimum-pre-spin solver, per precision, warm), ``turbine`` (approach spin-ups and the rotor
 sizing solver), ``design`` (a sweep's work before it simulates: resolving and checking a
-1 000 000-row grid). Every
-timing blocks on the result; compile time is measured by lowering and compiling ahead of time.
+1 000 000-row grid). Every timing blocks on the result; compile time is measured by lowering and
+compiling ahead of time.
 
 The rows are the default (calibrated) preset's, except where the NumPy reference runs: it covers
 the rigid wheel, so that comparison runs the physical-estimate preset ``b747-400`` on both sides.
