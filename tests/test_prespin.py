@@ -143,3 +143,27 @@ def test_bracketed_search_on_an_analytic_function():
         assert float(g[i]) <= 0.0
     assert float(x[1]) == 0.0 and float(x[2]) == 1.0
     assert int(iterations.max()) < 30
+
+
+def test_bracketed_search_on_a_convex_function_with_roots_next_to_grid_points():
+    """g(x) = exp(-5 x) - c, convex like the peak temperature in the pre-spin: Newton from the
+    safe end overshoots past the bracket where the root lies just above a grid point. The chord
+    through the scanned ends lands next to it; bisection fallbacks took 7-11 evaluations here."""
+    import jax.numpy as jnp
+
+    from touchdown import _roots
+
+    roots = jnp.asarray([0.2003, 0.35, 0.6 + 1e-5, 0.9999])
+    c = jnp.exp(-5.0 * roots)
+    grid = jnp.linspace(0.0, 1.0, 6)
+
+    def g_and_slope(x):
+        return jnp.exp(-5.0 * x) - c, -5.0 * jnp.exp(-5.0 * x)
+
+    scanned = jnp.exp(-5.0 * grid[None, :]) - c[:, None]
+    x, g, iterations, status = _roots.search(g_and_slope, grid, scanned, 1e-6, 30)
+    assert (status == _roots.SOLVED).all()
+    assert (g <= 0.0).all()
+    # the safe end within the tolerance above each root (float32: a few ulps of slack)
+    assert ((x >= roots - 1e-7) & (x <= roots + 1e-6 + 1e-7)).all(), x
+    assert int(iterations.max()) <= 5, iterations

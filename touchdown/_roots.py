@@ -20,36 +20,50 @@ def first_crossing(grid, scanned):
         scanned: (rows, n_scan) g at the grid.
 
     Returns:
-        (lower, upper, g_upper, any_safe, safe_at_start), each (rows,): the last unsafe and the
-        first safe grid point (both the first one if none is safe), g there, whether any grid
-        point is safe, whether the first is.
+        (lower, upper, g_lower, g_upper, any_safe, safe_at_start), each (rows,): the last unsafe
+        and the first safe grid point (both the first one if none is safe), g at both, whether
+        any grid point is safe, whether the first is.
     """
     safe = scanned <= 0
     first = jnp.argmax(safe, axis=1)  # first safe grid point (0 if none is safe)
-    lower = grid[jnp.maximum(first - 1, 0)]
-    upper = grid[first]
-    g_upper = scanned[jnp.arange(scanned.shape[0]), first]
-    return lower, upper, g_upper, jnp.any(safe, axis=1), safe[:, 0]
+    before = jnp.maximum(first - 1, 0)
+    rows = jnp.arange(scanned.shape[0])
+    return (
+        grid[before],
+        grid[first],
+        scanned[rows, before],
+        scanned[rows, first],
+        jnp.any(safe, axis=1),
+        safe[:, 0],
+    )
 
 
-def bracketed_newton(g_and_slope, lower, upper, g_upper, active, tolerance, max_iter):
+def bracketed_newton(g_and_slope, lower, upper, g_lower, g_upper, active, tolerance, max_iter):
     """Close the brackets [lower, upper] of the ``active`` rows to ``tolerance``.
 
-    ``g_and_slope(x)`` -> (g, dg/dx), each (rows,). A Newton step that leaves the bracket, or a
-    slope that is not negative, falls back to bisection; a step landing within tolerance/2 of an
-    end probes tolerance/2 inside it, so the bracket closes from both sides.
+    ``g_and_slope(x)`` -> (g, dg/dx), each (rows,). The first trial is the chord's zero through
+    the bracket's ends (their g known from the scan: no derivative needed yet), then Newton from
+    the last trial. A Newton step that leaves the bracket, or a slope that is not negative, falls
+    back to the chord's zero of the current bracket, or to bisection where the last step was such
+    a fallback already (so a bracket at least halves every two fallbacks). A convex g sends Newton
+    from the safe end past the root, and past the bracket when the root lies near its unsafe
+    end; the chord lands next to such a root, where bisection took several steps. A trial within
+    tolerance/2 of an end probes tolerance/2 inside it, so the bracket closes from both sides.
 
     Returns:
-        (b, g_b, iterations, done): the safe end, g there, iterations per row, and whether the
-        bracket of the row is closed (inactive rows count as done).
+        (b, g_b, iterations, done): the safe end, g there, evaluations of ``g_and_slope`` per
+        row, and whether the bracket of the row is closed (inactive rows count as done).
     """
     n = lower.shape[0]
 
     def body(carry):
-        a, b, g_b, x, g, slope, it, done = carry
+        a, b, g_a, g_b, x, g, slope, fell_back, it, done = carry
         newton = x - g / slope
-        valid = jnp.isfinite(newton) & (slope < 0) & (newton > a) & (newton < b)
-        trial = jnp.where(valid, newton, 0.5 * (a + b))
+        # a step onto an end is kept: the clamp below makes it a probe next to that end
+        valid = jnp.isfinite(newton) & (slope < 0) & (newton >= a) & (newton <= b)
+        chord = b - g_b * (b - a) / (g_b - g_a)
+        chord_ok = jnp.isfinite(chord) & (chord >= a) & (chord <= b) & ~fell_back
+        trial = jnp.where(valid, newton, jnp.where(chord_ok, chord, 0.5 * (a + b)))
         half = 0.5 * tolerance
         trial = jnp.where(trial > b - half, b - half, trial)
         trial = jnp.where(trial < a + half, a + half, trial)
@@ -57,24 +71,28 @@ def bracketed_newton(g_and_slope, lower, upper, g_upper, active, tolerance, max_
         move = ~done
         unsafe = g_new > 0
         a = jnp.where(move & unsafe, trial, a)
+        g_a = jnp.where(move & unsafe, g_new, g_a)
         b_new = jnp.where(move & ~unsafe, trial, b)
         g_b = jnp.where(move & ~unsafe, g_new, g_b)
         x = jnp.where(move, trial, x)
         g = jnp.where(move, g_new, g)
         slope = jnp.where(move, d_new, slope)
+        fell_back = jnp.where(move, ~valid, fell_back)
         it = it + move.astype(it.dtype)
         done = done | (b_new - a <= tolerance)
-        return a, b_new, g_b, x, g, slope, it, done
+        return a, b_new, g_a, g_b, x, g, slope, fell_back, it, done
 
     def cond(carry):
         *_, it, done = carry
         return jnp.any(~done) & (jnp.max(it) < max_iter)
 
-    # start Newton from the safe end of the bracket with its slope
-    g_b0, slope_b0 = g_and_slope(upper)
+    # "Newton" from the safe end with the chord's slope: the first trial is the chord's zero
+    chord_slope = (g_upper - g_lower) / (upper - lower)
     done0 = ~active | (upper - lower <= tolerance)
-    init = (lower, upper, g_upper, upper, g_b0, slope_b0, jnp.zeros(n, jnp.int32), done0)
-    _, b, g_b, _, _, _, iterations, done = jax.lax.while_loop(cond, body, init)
+    no = jnp.zeros(n, bool)
+    init = (lower, upper, g_lower, g_upper, upper, g_upper, chord_slope, no,
+            jnp.zeros(n, jnp.int32), done0)  # fmt: skip
+    _, b, _, g_b, _, _, _, _, iterations, done = jax.lax.while_loop(cond, body, init)
     return b, g_b, iterations, done
 
 
@@ -90,10 +108,10 @@ def search(g_and_slope, grid, scanned, tolerance, max_iter):
         already safe (SAFE_AT_START), its last where none is (UNREACHABLE), else the safe end of
         the closed bracket (SOLVED, or NOT_CONVERGED when ``max_iter`` ran out).
     """
-    lower, upper, g_upper, any_safe, safe_at_start = first_crossing(grid, scanned)
+    lower, upper, g_lower, g_upper, any_safe, safe_at_start = first_crossing(grid, scanned)
     active = any_safe & ~safe_at_start
     b, g_b, iterations, done = bracketed_newton(
-        g_and_slope, lower, upper, g_upper, active, tolerance, max_iter
+        g_and_slope, lower, upper, g_lower, g_upper, active, tolerance, max_iter
     )
     x = jnp.where(safe_at_start, grid[0], jnp.where(any_safe, b, grid[-1]))
     g = jnp.where(safe_at_start, scanned[:, 0], jnp.where(any_safe, g_b, scanned[:, -1]))

@@ -4,10 +4,12 @@ peak reported tread temperature stays at or below ``t_crit``, for every row of a
 One jitted function per chunk: a coarse scan of p finds the first crossing (so a curve that is not
 monotone still gives the *smallest* safe p), then a safeguarded Newton iteration inside the
 bracket [a, b] (peak(a) > t_crit >= peak(b)) uses d peak / d p from forward mode (one ``jvp`` in
-the pre-spin only). A Newton step that leaves the bracket, or a slope that is not negative, falls
-back to bisection; a step landing within tol/2 of an end probes tol/2 inside it, so the bracket
-closes from both sides. The answer is the safe end b once b - a <= tolerance: its peak is
-<= t_crit and the true threshold lies within the tolerance below it.
+the pre-spin only). Its first trial is the chord's zero through the scanned ends; a Newton step
+that leaves the bracket, or a slope that is not negative, falls back to the chord, or to bisection
+after a fallback; a step landing within tol/2 of an end probes tol/2 inside it, so the bracket
+closes from both sides (:mod:`touchdown._roots`). The answer is the safe end b once
+b - a <= tolerance: its peak is <= t_crit and the true threshold lies within the tolerance below
+it.
 """
 
 from __future__ import annotations
@@ -172,7 +174,7 @@ def min_prespin(
         p_max: largest pre-spin considered [-] (1 = tread at ground speed).
         tolerance: on p [-].
         n_scan: points of the coarse scan over [0, p_max] (>= 2).
-        max_iter: Newton/bisection iterations after the scan.
+        max_iter: evaluations of the peak and its slope after the scan.
         prespin_modes: ``tyre.prespin_mode`` values to solve for, side by side (long format, a
             ``tyre.prespin_mode`` column); None: the preset's. ``rim_only`` needs the ring wheel.
 
