@@ -14,7 +14,7 @@ import sys
 from typing import Any
 
 from touchdown.params import REGISTRY
-from touchdown.prespin import P_MAX
+from touchdown.prespin import P_MAX, check_modes, check_options, min_prespin, solve_modes
 from touchdown.scenarios import InputError, check_count, check_name
 from touchdown.sensitivity import DEFAULT_METRICS
 from touchdown.surfaces import SURFACES
@@ -668,8 +668,6 @@ PRESPIN_COLUMNS = (
 
 
 def _prespin(args) -> str:
-    from touchdown.prespin import check_modes, check_options, min_prespin, solve_modes
-
     modes = None if args.modes is None else tuple(m.strip() for m in args.modes.split(","))
     check_modes(modes, "--modes")
     options = {"t_crit": args.t_crit, "p_max": args.p_max, "tolerance": args.tolerance}
@@ -757,8 +755,6 @@ def _turbine(args) -> str:
 
         jax.config.update("jax_enable_x64", True)
     if mode == "landing":
-        from touchdown.prespin import check_options
-
         check_options(args.t_crit, args.p_max, 1e-3)
     approach.check_sizing(args.max_height, args.tolerance)
     check_count("--steps", args.steps, 10, 100_000)
