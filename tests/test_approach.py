@@ -121,7 +121,9 @@ def test_a_stable_but_coarse_step_is_refined_until_two_runs_agree():
     the final speed right, but the braking transient lasts a few steps and the rotor's work comes
     out 2.4x the converged one (-7.0e7 J against -2.9e7 J), a row that said `ok` before session
     13. The table entries run each row at 225 and 450 steps, and double while its last two runs
-    differ by more than SPIN_RTOL; the finer run is kept."""
+    differ by more than SPIN_RTOL; the finer run is kept. The time means are not in that
+    criterion, but they are quadratures on the works' steps: they refine with them (checked
+    relative to themselves, which OVERSPUN's mean torque, 0.45 N m, makes strict)."""
     p = design(**OVERSPUN)
     coarse, _ = ap.spin_up(p, jnp.inf, 900)
     converged, _ = ap.spin_up(p, jnp.inf, 100_000)
@@ -142,8 +144,10 @@ def test_a_stable_but_coarse_step_is_refined_until_two_runs_agree():
         kept, _ = ap.spin_up(p, jnp.inf, int(steps[i]))
         finer, _ = ap.spin_up(p, jnp.inf, 4 * int(steps[i]))
         work = max(abs(float(finer["turbine_work_j"])), abs(float(finer["resisting_work_j"])))
-        for name, scale in (("omega_final_rad_s", abs(float(finer["omega_final_rad_s"]))),
-                            ("turbine_work_j", work), ("resisting_work_j", work)):  # fmt: skip
+        scales = {"turbine_work_j": work, "resisting_work_j": work}
+        for name in ("omega_final_rad_s", "cp_mean", "torque_mean_n_m"):
+            scales[name] = abs(float(finer[name]))
+        for name, scale in scales.items():
             # the row's result is spin_up's at its own count, whatever the other rows need
             assert frame[name][i] == pytest.approx(float(kept[name]), rel=1e-12, abs=1e-9)
             # and within SPIN_RTOL of a run at 4x the steps (RK4: its error ~ 1/15 the change)
