@@ -274,7 +274,9 @@ def build_parser() -> argparse.ArgumentParser:
         pre.add_argument(
             f"--{option.replace('_', '-')}", dest=option, metavar="LIST", help=RUN_LISTS[option][1]
         )
-    pre.add_argument("--t-crit", type=float, default=200.0, help="critical temperature [degC]")
+    pre.add_argument(
+        "--t-crit", type=float, default=200.0, help="critical temperature [degC] (default 200)"
+    )
     pre.add_argument(
         "--p-max", type=float, default=P_MAX, help=f"largest pre-spin (default {P_MAX:g})"
     )
