@@ -122,6 +122,28 @@ def test_a_fit_that_diverged_writes_no_parameter_file(synthetic, tmp_path, monke
     assert not out.exists()
 
 
+def test_ctrl_c_in_a_fit_says_how_to_go_on(synthetic, tmp_path, monkeypatch, capsys):
+    """An interrupted fit writes no parameter file and points to its progress lines and --start:
+    one line on stderr (after the iterations' lines), status 130."""
+    import importlib
+
+    from touchdown.cli import main
+
+    module = importlib.import_module("touchdown.calibrate")
+
+    def interrupted(*args, progress, **kwargs):
+        progress("iteration   1  loss 0.5  tyre.inertia = 40  (1.0 s)")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(module, "calibrate", interrupted)
+    out = tmp_path / "fit.toml"
+    assert main(["calibrate", str(synthetic), "--fit", "tyre.inertia", "--out", str(out)]) == 130
+    progress, message = capsys.readouterr().err.splitlines()
+    assert progress.startswith("iteration   1")
+    assert message.startswith(f"touchdown: interrupted; {out} not written") and "--start" in message
+    assert not out.exists()
+
+
 @pytest.mark.parametrize(
     "options, words",
     [  # each used to run the whole fit: a NaN loss, or a start or weight silently dropped

@@ -921,14 +921,20 @@ def main(argv: list[str] | None = None) -> int:
         print(f"touchdown: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:  # Ctrl-C: one line, not a traceback out of JAX
-        print(f"touchdown: interrupted{_resume_hint(args)}", file=sys.stderr)
+        print(f"touchdown: interrupted{_interrupted_hint(args)}", file=sys.stderr)
         return 130  # the shell's status for a process stopped by SIGINT
     print(text)
     return 0
 
 
-def _resume_hint(args) -> str:
-    """What an interrupted dataset command leaves: its whole parts, and how to continue."""
+def _interrupted_hint(args) -> str:
+    """What an interrupted command leaves, and how to continue: a dataset command's whole parts
+    (--resume), a calibration's last printed values (--start)."""
+    if args.command == "calibrate":
+        return (
+            f"; {args.out} not written: the last iteration line above holds the values reached, "
+            "and --start NAME=VALUE,... goes on from them"
+        )
     if not (hasattr(args, "resume") and getattr(args, "out", None)):
         return ""
     from pathlib import Path
