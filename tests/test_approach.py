@@ -377,8 +377,13 @@ def test_bad_geometry_is_refused_before_any_work(row, message):
 
 
 def test_sizing_options_are_checked():
+    """Each message names the argument as the caller spelled it."""
     with pytest.raises(td.InputError, match="max_height = 0"):
         ap.size_turbine([{}], target_omega=40.0, max_height=0.0)
+    with pytest.raises(td.InputError, match=r"^tolerance = 0 is not allowed: must be in \(0, 0.1"):
+        ap.size_turbine([{}], target_omega=40.0, tolerance=0)
+    with pytest.raises(td.InputError, match=r"^height_tolerance = 0.5 is not allowed"):
+        td.turbine_for_landing([{}], height_tolerance=0.5)
     with pytest.raises(td.InputError, match="target_omega"):
         ap.size_turbine([{}], target_omega=-1.0)
     with pytest.raises(td.InputError, match="needs target_omega or target_prespin"):

@@ -631,11 +631,13 @@ def turbine_history(designs: Any = None, *, n_steps: int = 450, preset: str = "d
     return history
 
 
-def check_sizing(max_height: float, tolerance: float) -> tuple[float, float]:
-    """The sizer's options, checked: max_height in (0, 5] m, tolerance in (0, 0.1] m."""
+def check_sizing(max_height: float, tolerance: float,
+                 tolerance_name: str = "tolerance") -> tuple[float, float]:  # fmt: skip
+    """The sizer's options, checked: max_height in (0, 5] m, tolerance in (0, 0.1] m (named in
+    the message as the caller's argument ``tolerance_name``)."""
     return (
         check_scalar("max_height", max_height, 0.0, 5.0, open_low=True),
-        check_scalar("height_tolerance", tolerance, 0.0, 0.1, open_low=True),
+        check_scalar(tolerance_name, tolerance, 0.0, 0.1, open_low=True),
     )
 
 
@@ -796,7 +798,7 @@ def turbine_for_landing(
         touchdown statuses that is not fine, else ``ok``) and ``ok``.
     """
     t_crit, p_max, prespin_tolerance = check_options(t_crit, p_max, prespin_tolerance)
-    max_height, height_tolerance = check_sizing(max_height, height_tolerance)
+    max_height, height_tolerance = check_sizing(max_height, height_tolerance, "height_tolerance")
     n_steps = check_count("n_steps", n_steps, 10, 100_000)
     dtype = np.dtype(resolve_dtype(precision))
     table = build_table(landings, preset=preset, params=params, overrides=overrides)
