@@ -75,6 +75,8 @@ def test_both_prespin_modes_side_by_side_and_bad_input(capsys):
 
     assert main(["prespin", "--modes", "whole,spin"]) == 2
     assert "--modes: tyre.prespin_mode = 'spin' is not allowed" in capsys.readouterr().err
+    assert main(["prespin", "--modes", "whole,rim_only,whole"]) == 2  # was solved twice
+    assert "--modes = whole,rim_only,whole names whole twice" in capsys.readouterr().err
 
 
 def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):

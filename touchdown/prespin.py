@@ -113,6 +113,9 @@ def check_modes(modes: Any, where: str = "prespin_modes") -> tuple[str, ...] | N
         raise InputError(f"{where} is empty: give whole, rim_only or both")
     for mode in modes:
         check_value("tyre.prespin_mode", mode, f"{where}: ")
+    repeated = sorted({mode for mode in modes if modes.count(mode) > 1})
+    if repeated:  # each mode's rows would be solved, and written, twice
+        raise InputError(f"{where} = {','.join(modes)} names {repeated[0]} twice: give each once")
     return modes
 
 
