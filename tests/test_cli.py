@@ -86,6 +86,27 @@ def test_a_tables_first_bad_row_gets_the_single_value_checks_message(name, value
     assert str(err.value) == expected
 
 
+def test_a_missing_cell_is_the_default_and_a_nan_number_is_refused():
+    """A key missing from one mapping and a DataFrame's missing cell (pd.NA, None, a text
+    column's NaN, as pandas builds from records) leave the row to the lower layers (here the
+    override); a NaN in a number column is a value, and refused."""
+    records = [{"speed": 60.0, "surface": "ice"}, {"mu": 0.5}]
+    frame = pd.DataFrame(
+        {
+            "speed": pd.array([60.0, None], dtype="Float64"),
+            "surface": ["ice", None],
+            "mu": pd.Series([pd.NA, 0.5], dtype=object),
+        }
+    )
+    for rows in (records, frame):
+        table = td.build_table(rows, overrides={"mu": 0.7})
+        assert list(table["speed"]) == [60.0, 75.6] and list(table["mu"]) == [0.7, 0.5]
+        assert list(table["surface"]) == ["ice", "dry_concrete"]
+    for column in (pd.Series([60.0, np.nan]), pd.Series([60.0, np.nan], dtype=object)):
+        with pytest.raises(td.InputError, match="row 1: speed = nan is not allowed"):
+            td.build_table(pd.DataFrame({"speed": column}))
+
+
 def test_parameter_file_errors_name_the_file_and_key(tmp_path):
     bad_type = tmp_path / "bad_type.toml"
     bad_type.write_text('[tyre]\ninertia = "heavy"\n')

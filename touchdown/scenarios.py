@@ -146,8 +146,9 @@ def _flatten_toml(data: Mapping[str, Any], where: str) -> dict[str, Any]:
 
 
 def _rows(scenarios: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """The user's rows and a same-shaped mask of the cells they gave (a key missing from one
-    mapping of a sequence means "default" for that row, not NaN)."""
+    """The user's rows and a same-shaped mask of the cells they gave: a key missing from one
+    mapping of a sequence, and a DataFrame's missing cell (pd.NA, None, a text column's NaN),
+    mean "default" for that row; a NaN in a number column is a value, and refused."""
     if scenarios is None:
         rows = pd.DataFrame([{}])
     elif isinstance(scenarios, pd.DataFrame):
@@ -173,7 +174,17 @@ def _rows(scenarios: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
         )
     if len(rows) == 0:
         raise InputError("scenarios is empty: give at least one row")
-    return rows, pd.DataFrame(True, index=rows.index, columns=rows.columns)
+    given = pd.DataFrame(True, index=rows.index, columns=rows.columns)
+    for name in rows.columns:
+        column = rows[name]
+        if isinstance(column.dtype, np.dtype) and column.dtype.kind in "biuf":
+            continue  # NumPy numbers: a NaN is a value
+        missing = column.isna().to_numpy().copy()  # NaN, None, pd.NA alike
+        if not isinstance(column.dtype, pd.StringDtype):  # its missing cells are never values
+            values = column.to_numpy(dtype=object)[missing]
+            missing[missing] = [not isinstance(value, float) for value in values]  # NaN stays
+        given[name] = ~missing
+    return rows, given
 
 
 def build_table(
@@ -189,7 +200,8 @@ def build_table(
     Args:
         scenarios: a DataFrame, a sequence of mappings or one mapping whose keys are scenario
             inputs (``speed``, ``sink_rate``, ...) or dotted parameter names; None for one row
-            of defaults.
+            of defaults. A key missing from one mapping, or a DataFrame's pd.NA, None or missing
+            text, leaves that row's value to the layers below (a NaN number is refused).
         preset: name of a shipped preset (``default``).
         params: a TOML parameter file, or a mapping of dotted names.
         overrides: dotted name -> value applied to every row (the CLI's ``--set``).
