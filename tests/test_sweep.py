@@ -103,6 +103,12 @@ high = 0.9
             ["sample.bounds.mu", "reversed"],
         ),
         ("[axes.prespin\nvalues = [0.5]\n", ["not valid TOML"]),
+        # one name in two blocks: the axis hid the fixed value, the cross product renamed a pair
+        ("[fixed]\nmu = 0.5\n[axes.mu]\nvalues = [0.4, 0.6]\n", ["mu is set in both [fixed]"]),
+        (
+            "[axes.mu]\nvalues = [0.4]\n[[cases]]\nmu = 0.5\n",
+            ["mu is set in both [axes.mu] and [cases]"],
+        ),
         ("name = 'x'\n", ["no rows"]),
     ],
 )
@@ -114,6 +120,16 @@ def test_bad_sweep_files_name_file_key_value(tmp_path, text, words):
     assert str(path) in message
     for word in words:
         assert word in message, (word, message)
+
+
+def test_a_case_may_refine_a_fixed_value(tmp_path):
+    """[[cases]] on [fixed]: a case that names the parameter has its own value, one that does
+    not keeps the fixed one (the row's own column wins, docs/sweeps.md)."""
+    text = "[fixed]\nmu = 0.5\n[[cases]]\ncase = 'own'\nmu = 0.7\n[[cases]]\nspeed = 60.0\n"
+    spec = load_spec(write(tmp_path, text))
+    table = td.build_table(spec.design().drop(columns="case"), overrides=spec.fixed)
+    assert list(table["mu"]) == [0.7, 0.5]
+    assert list(table["speed"]) == [75.6, 60.0]
 
 
 def test_parquet_parts_columns_metadata_and_manifest(tmp_path):

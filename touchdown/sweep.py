@@ -133,24 +133,25 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
     fixed = _table(data, "fixed", where) if "fixed" in data else {}
     for name in fixed:
         check_name(name, f"{where}fixed: ")
-    blocks = []
+    blocks = []  # (where its columns are set, block)
     if "axes" in data:
-        blocks.extend(_axes(_table(data, "axes", where), where))
+        blocks += [(f"axes.{b.columns[0]}", b) for b in _axes(_table(data, "axes", where), where)]
     if "sample" in data:
-        blocks.append(_sample(_table(data, "sample", where), where))
+        blocks.append(("sample.bounds", _sample(_table(data, "sample", where), where)))
     if "random" in data:
-        blocks.append(_random(_table(data, "random", where), where))
+        blocks.append(("random", _random(_table(data, "random", where), where)))
     if "cases" in data:
-        blocks.append(_cases(data["cases"], where))
+        blocks.append(("cases", _cases(data["cases"], where)))
     if not blocks:
         raise InputError(f"{where}no rows: give [axes.*], [sample], [random] or [[cases]]")
+    _set_once(fixed, blocks, where)
     spec = SweepSpec(
         name=str(data.get("name", path.stem)),
         description=str(data.get("description", "")),
         text=text,
         source=str(path),
         fixed=fixed,
-        blocks=tuple(blocks),
+        blocks=tuple(block for _, block in blocks),
         precision=precision,
         chunk_size=chunk_size,
     )
@@ -166,6 +167,21 @@ def _table(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
     if not isinstance(value, Mapping):
         raise InputError(f"{where}{key} = {value!r}: must be a table ([{key}])")
     return dict(value)
+
+
+def _set_once(fixed: Mapping[str, Any], blocks: list[tuple[str, pd.DataFrame]], where: str):
+    """Each name is set by one block of rows: the cross product of two that both set it has no
+    meaning (pandas would rename the pair), and a grid's, a sample's or a draw's column would
+    hide the ``[fixed]`` value on every row. [[cases]] may refine ``[fixed]``: a case that does
+    not name the parameter keeps the fixed value."""
+    owner = {name: "fixed" for name in fixed}
+    for label, block in blocks:
+        for name in block.columns:
+            if name in owner and (label, owner[name]) != ("cases", "fixed"):
+                raise InputError(
+                    f"{where}{name} is set in both [{owner[name]}] and [{label}]: set it in one"
+                )
+            owner[name] = label
 
 
 def _axes(axes: Mapping[str, Any], where: str) -> list[pd.DataFrame]:
@@ -307,7 +323,16 @@ def _cases(cases: Any, where: str) -> pd.DataFrame:
         for name in case:
             if name != "case":
                 check_name(name, f"{where}cases: ")
-    return pd.DataFrame([dict(c) for c in cases])
+    names = list(dict.fromkeys(name for case in cases for name in case))
+    # a name some cases leave out is pd.NA there, which the table resolves like a missing key:
+    # the [fixed] value or the preset's (a NaN would be a value, and refused)
+    columns = {
+        name: [case[name] for case in cases]
+        if all(name in case for case in cases)
+        else pd.Series([case.get(name, pd.NA) for case in cases], dtype=object)
+        for name in names
+    }
+    return pd.DataFrame(columns)
 
 
 # --- running -------------------------------------------------------------------------------------
