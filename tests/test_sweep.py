@@ -103,6 +103,10 @@ high = 0.9
             ["sample.bounds.mu", "reversed"],
         ),
         ("[axes.prespin\nvalues = [0.5]\n", ["not valid TOML"]),
+        (
+            "[sample]\ncount = 100\n[sample.bounds]\nmu = [0.1, 0.9]\n",
+            ["sample.count = 100", "power of two (64 or 128)", "lhs"],
+        ),
         # one name in two blocks: the axis hid the fixed value, the cross product renamed a pair
         ("[fixed]\nmu = 0.5\n[axes.mu]\nvalues = [0.4, 0.6]\n", ["mu is set in both [fixed]"]),
         (
@@ -337,11 +341,12 @@ def test_sobol_indices_see_what_each_input_can_and_cannot_change(tmp_path, capsy
         ("", "needs a power of two"),
     ],
 )
-@pytest.mark.filterwarnings("ignore:The balance properties")  # scipy, on the 12-row sample
 def test_sensitivity_refuses_specs_it_cannot_analyse(tmp_path, extra, words):
     from touchdown.sensitivity import run_sensitivity
 
-    text = SOBOL.replace("count = 8", "count = 8" if extra else "count = 12") + extra
+    # a Sobol sweep of 12 rows is refused by load_spec already; Saltelli ignores the method
+    count = "count = 8" if extra else 'method = "lhs"\ncount = 12'
+    text = SOBOL.replace("count = 8", count) + extra
     with pytest.raises(td.InputError, match=words):
         run_sensitivity(load_spec(write(tmp_path, text)), tmp_path / "out", quiet=True)
     assert not (tmp_path / "out").exists()

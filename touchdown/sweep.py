@@ -249,6 +249,12 @@ def _sample(block: Mapping[str, Any], where: str) -> pd.DataFrame:
     if method not in ("sobol", "lhs"):
         raise InputError(f"{key}.method = {method!r}: must be one of sobol, lhs")
     count, seed = _count_seed(block, key)
+    if method == "sobol" and count & (count - 1):  # scipy would only warn
+        low = 1 << (count.bit_length() - 1)
+        raise InputError(
+            f"{key}.count = {count}: a Sobol sample is balanced only at a power of two "
+            f"({low} or {2 * low}); method = 'lhs' takes any count"
+        )
     bounds = block.get("bounds")
     if not isinstance(bounds, Mapping) or not bounds:
         raise InputError(f"{key}.bounds: must be a non-empty table NAME = [low, high]")
