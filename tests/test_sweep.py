@@ -93,6 +93,7 @@ high = 0.9
     [
         ("name = 'x'\n[axes.sink_rate]\nvalues = []\n", ["axes.sink_rate.values", "non-empty"]),
         ("[axes.sink_rate]\nrange = [3.0, 1.0, 4]\n", ["axes.sink_rate.range", "reversed"]),
+        ("[axes.sink_rate]\nrange = [1.0, 3.0, 1]\n", ["range = [1.0, 3.0, 1]", "count >= 2"]),
         ("[axes.sink_rat]\nvalues = [1.0]\n", ["sink_rat", "sink_rate"]),
         ("[axes.sink_rate]\nvalues = ['fast']\n", ["sink_rate", "fast"]),
         ("[axes.prespin]\nvalues = [0.5, 3.0]\n", ["prespin = 3.0", "[0, 2]"]),

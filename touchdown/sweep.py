@@ -212,6 +212,11 @@ def _axes(axes: Mapping[str, Any], where: str) -> list[pd.DataFrame]:
             start, stop, count = bounds
             if stop < start:
                 raise InputError(f"{key}.range = {bounds!r}: stop < start (bound reversed)")
+            if count == 1 and stop != start:  # linspace would drop the stop silently
+                raise InputError(
+                    f"{key}.range = {bounds!r}: one point cannot span [start, stop]: give "
+                    "count >= 2, or values = [start]"
+                )
             values = list(np.linspace(start, stop, int(count)))
         out.append(pd.DataFrame({name: values}))
     return out
