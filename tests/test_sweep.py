@@ -127,6 +127,39 @@ def test_bad_sweep_files_name_file_key_value(tmp_path, text, words):
         assert word in message, (word, message)
 
 
+def test_unquoted_dotted_names_are_the_quoted_ones(tmp_path):
+    """TOML reads tyre.inertia = 40 and [axes.tyre.radius] as nested tables; every block reads
+    them as the dotted names (they were 'unknown parameter tyre'), and both spellings of one
+    name are refused."""
+    blocks = """
+[fixed]
+{q}tyre.inertia{q} = 40.0
+[axes.{q}tyre.radius{q}]
+values = [0.6, 0.65]
+[sample]
+count = 4
+[sample.bounds]
+{q}wear.archard_k{q} = [1e-4, 2e-4]
+[random]
+count = 2
+[random.{q}thermal.h_air{q}]
+dist = "uniform"
+low = 10.0
+high = 20.0
+[[cases]]
+{q}friction.model{q} = "burckhardt"
+"""
+    quoted = load_spec(write(tmp_path, blocks.format(q='"'), "quoted.toml"))
+    plain = load_spec(write(tmp_path, blocks.format(q=""), "plain.toml"))
+    assert quoted.fixed == plain.fixed == {"tyre.inertia": 40.0}
+    pd.testing.assert_frame_equal(quoted.design(), plain.design())
+    names = ["tyre.radius", "wear.archard_k", "thermal.h_air", "friction.model"]
+    assert list(plain.design().columns) == names
+    twice = '[fixed]\ntyre.inertia = 40.0\n"tyre.inertia" = 50.0\n[axes.speed]\nvalues = [60.0]\n'
+    with pytest.raises(td.InputError, match="fixed: tyre.inertia is given twice"):
+        load_spec(write(tmp_path, twice, "twice.toml"))
+
+
 def test_a_case_may_refine_a_fixed_value(tmp_path):
     """[[cases]] on [fixed]: a case that names the parameter has its own value, one that does
     not keeps the fixed one (the row's own column wins, docs/sweeps.md)."""

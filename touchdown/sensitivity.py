@@ -19,7 +19,7 @@ import pandas as pd
 
 from touchdown.scenarios import InputError
 from touchdown.simulate import METRICS
-from touchdown.sweep import SweepSpec, read_dataset, run_sweep
+from touchdown.sweep import SweepSpec, dotted, read_dataset, run_sweep
 
 #: metrics analysed when none are named
 DEFAULT_METRICS = ("peak_temp_c", "wear_g", "skid_time_s")
@@ -46,11 +46,12 @@ def saltelli_design(spec: SweepSpec) -> tuple[dict[str, Any], pd.DataFrame, int]
             f"{where}sample.count = {count}: Saltelli sampling needs a power of two >= 2 "
             "(e.g. 256); the sweep runs count x (inputs + 2) rows"
         )
-    names = list(block["bounds"])
+    bounds = dotted(block["bounds"], where)
+    names = list(bounds)
     problem = {
         "num_vars": len(names),
         "names": names,
-        "bounds": [[float(v) for v in block["bounds"][n]] for n in names],
+        "bounds": [[float(v) for v in bounds[n]] for n in names],
     }
     rows = sobol_sample.sample(problem, count, calc_second_order=False, seed=seed)
     return problem, pd.DataFrame(rows, columns=names), seed

@@ -12,7 +12,8 @@ in this order (the last varies fastest):
   | "lognormal" (median, sigma: the std of log)``;
 - ``[[cases]]``: an explicit table of rows.
 
-``[fixed]`` sets parameters and model options for every row; ``name``, ``description``,
+``[fixed]`` sets parameters and model options for every row (dotted names quoted or not:
+:func:`dotted`; each name in one block only); ``name``, ``description``,
 ``precision`` and ``chunk_size`` are top-level keys. Every row is validated before anything runs.
 The design holds only its own columns; every row's full parameter table is resolved a block of
 :data:`TABLE_ROWS` rows at a time, so memory does not grow with the number of rows beyond that.
@@ -42,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from touchdown.batch import PRECISIONS, history_rows, resolve_dtype, results_frame, run_table
+from touchdown.params import REGISTRY
 from touchdown.scenarios import InputError, build_table, check_name, unstable_rows
 
 TOP_KEYS = {
@@ -55,6 +57,8 @@ TOP_KEYS = {
     "random",
     "cases",
 }
+#: the parameter groups (``tyre`` of ``tyre.inertia``): see :func:`dotted`
+GROUPS = frozenset(name.split(".", 1)[0] for name in REGISTRY if "." in name)
 #: names beside the parts start with "_" so that pyarrow, pandas and DuckDB read DIR as a dataset
 MANIFEST = "_manifest.json"
 CSV_NAME = "_all.csv"
@@ -130,7 +134,7 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
     chunk_size = data.get("chunk_size", 1024)
     if not isinstance(chunk_size, int) or isinstance(chunk_size, bool) or chunk_size < 1:
         raise InputError(f"{where}chunk_size = {chunk_size!r}: must be an integer >= 1")
-    fixed = _table(data, "fixed", where) if "fixed" in data else {}
+    fixed = dotted(_table(data, "fixed", where), f"{where}fixed: ") if "fixed" in data else {}
     for name in fixed:
         check_name(name, f"{where}fixed: ")
     blocks = []  # (where its columns are set, block)
@@ -169,6 +173,24 @@ def _table(data: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
     return dict(value)
 
 
+def dotted(table: Mapping[str, Any], where: str, entry=lambda value: False) -> dict[str, Any]:
+    """``table`` with each parameter group's sub-table spelled out as dotted names: TOML reads
+    an unquoted ``tyre.inertia = 40`` or ``[axes.tyre.inertia]`` as a table ``tyre`` that
+    holds ``inertia``. ``entry(mapping)`` is true where a group's mapping is one entry itself
+    (an axis, a distribution), not such a table."""
+    out: dict[str, Any] = {}
+    for key, value in table.items():
+        if key in GROUPS and isinstance(value, Mapping) and not entry(value):
+            items = [(f"{key}.{sub}", inner) for sub, inner in value.items()]
+        else:
+            items = [(key, value)]
+        for name, inner in items:
+            if name in out:
+                raise InputError(f"{where}{name} is given twice (quoted and unquoted)")
+            out[name] = inner
+    return out
+
+
 def _set_once(fixed: Mapping[str, Any], blocks: list[tuple[str, pd.DataFrame]], where: str):
     """Each name is set by one block of rows: the cross product of two that both set it has no
     meaning (pandas would rename the pair), and a grid's, a sample's or a draw's column would
@@ -186,6 +208,7 @@ def _set_once(fixed: Mapping[str, Any], blocks: list[tuple[str, pd.DataFrame]], 
 
 def _axes(axes: Mapping[str, Any], where: str) -> list[pd.DataFrame]:
     out = []
+    axes = dotted(axes, f"{where}axes: ", lambda axis: "values" in axis or "range" in axis)
     for name, axis in axes.items():
         check_name(name, f"{where}axes: ")
         key = f"{where}axes.{name}"
@@ -263,6 +286,7 @@ def _sample(block: Mapping[str, Any], where: str) -> pd.DataFrame:
     bounds = block.get("bounds")
     if not isinstance(bounds, Mapping) or not bounds:
         raise InputError(f"{key}.bounds: must be a non-empty table NAME = [low, high]")
+    bounds = dotted(bounds, f"{key}.bounds: ")
     names = list(bounds)
     for name in names:
         check_name(name, f"{key}.bounds: ")
@@ -280,9 +304,8 @@ def _random(block: Mapping[str, Any], where: str) -> pd.DataFrame:
     count, seed = _count_seed(block, key)
     rng = np.random.default_rng(seed)
     columns = {}
-    for name, dist in block.items():
-        if name in ("count", "seed"):
-            continue
+    draws = {name: dist for name, dist in block.items() if name not in ("count", "seed")}
+    for name, dist in dotted(draws, f"{key}: ", lambda dist: "dist" in dist).items():
         check_name(name, f"{key}: ")
         sub = f"{key}.{name}"
         kind = dist.get("dist") if isinstance(dist, Mapping) else None
@@ -330,6 +353,7 @@ def _positive(value: float, key: str) -> None:
 def _cases(cases: Any, where: str) -> pd.DataFrame:
     if not isinstance(cases, list) or not cases or not all(isinstance(c, Mapping) for c in cases):
         raise InputError(f"{where}cases: must be a non-empty array of tables ([[cases]])")
+    cases = [dotted(case, f"{where}cases: ") for case in cases]
     for case in cases:
         for name in case:
             if name != "case":
