@@ -191,7 +191,7 @@ def dotted(table: Mapping[str, Any], where: str, entry=lambda value: False) -> d
     return out
 
 
-def _set_once(fixed: Mapping[str, Any], blocks: list[tuple[str, pd.DataFrame]], where: str):
+def _set_once(fixed: Mapping[str, Any], blocks: list[tuple[str, pd.DataFrame]], where: str) -> None:
     """Each name is set by one block of rows: the cross product of two that both set it has no
     meaning (pandas would rename the pair), and a grid's, a sample's or a draw's column would
     hide the ``[fixed]`` value on every row. [[cases]] may refine ``[fixed]``: a case that does
