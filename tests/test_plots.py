@@ -93,6 +93,48 @@ def test_plot_where_keeps_one_slice_and_a_value_it_lacks_is_one_line(tiny_sweep,
         assert err.count("\n") == 1 and all(w in err for w in words), err
 
 
+def test_a_slice_with_one_varying_input_is_a_profile_and_one_with_no_ok_row_is_refused(
+    tiny_sweep, tmp_path, capsys
+):
+    """A map over one varying input was blank (a single row of cells), and no ok row at all
+    raised matplotlib's error about array shapes."""
+    from touchdown.cli import main
+
+    args = ["plot", str(tiny_sweep), "--out", str(tmp_path / "figs")]
+    stable = ["--where", "numerics.thermal_every=20"]
+    assert main([*args, *stable, "--where", "speed=60"]) == 0
+    assert "left out 0 rows" in capsys.readouterr().out
+    assert (tmp_path / "figs" / "peak_temp_and_wear_profile.png").is_file()
+    frame = plot.select(td.read_dataset(tiny_sweep), {"numerics.thermal_every": 20, "speed": 60})
+    figure, _ = plot.profile_figure(frame, "sink_rate", ["peak_temp_c", "wear_g"])
+    xs, ys = figure.axes[0].lines[0].get_data()
+    np.testing.assert_array_equal(xs, [1.0, 3.0])
+    np.testing.assert_allclose(ys, frame.sort_values("sink_rate")["peak_temp_c"])
+    assert main([*args, "--where", "numerics.thermal_every=400"]) == 2
+    assert "none of the 4 rows is ok (4 unstable): nothing to plot" in capsys.readouterr().err
+
+
+def test_map_axes_are_numbers_that_vary_and_bad_ones_are_named():
+    frame = pd.DataFrame(
+        {"speed": [60.0, 70.0, 80.0, 60.0], "sink_rate": [1.0, 1.0, 2.0, 2.0], "mu": 0.6,
+         "surface": ["ice", "snow", "ice", "snow"], "tyre.inertia": [40.0, 40.0, 40.0, 50.0]}
+    )  # fmt: skip
+    assert plot.map_axes(frame) == ("speed", "sink_rate")  # most values, inputs first
+    assert plot.map_axes(frame, y="tyre.inertia") == ("speed", "tyre.inertia")
+    assert plot.map_axes(frame[["speed", "mu"]]) == ("speed", None)  # a profile
+    for kwargs, words in [
+        ({"x": "nope"}, "--x 'nope': no such column"),
+        ({"x": "surface"}, "--x surface holds no numbers"),
+        ({"y": "mu"}, "--y mu holds one value"),
+        ({"x": "speed", "y": "speed"}, "--x and --y are both speed"),
+    ]:
+        with pytest.raises(ValueError, match=words) as err:
+            plot.map_axes(frame, **kwargs)
+        assert "inputs that vary: speed, sink_rate, tyre.inertia" in str(err.value)
+    with pytest.raises(ValueError, match="--y speed is the only input that varies"):
+        plot.map_axes(frame[["speed", "mu"]], y="speed")
+
+
 def test_prespin_map_shows_the_largest_minimum_over_other_inputs_and_blanks_unsolved_cells():
     grid = [(v, s, c) for c in ("cold", "hot") for s in (1.0, 3.0) for v in (60.0, 90.0)]
     frame = pd.DataFrame(grid, columns=["speed", "sink_rate", "case"])

@@ -860,7 +860,7 @@ def _plot(args) -> str:
     except (ValueError, KeyError) as err:
         raise InputError(str(err)) from None
     lines = [f"wrote {p}" for p in written]
-    lines.append(f"left out {left_out} rows that are not ok (failed, unstable or unreachable)")
+    lines.append(f"left out {left_out} rows that are not ok (their status column says why)")
     return "\n".join(lines)
 
 

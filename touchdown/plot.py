@@ -236,6 +236,44 @@ def prespin_figure(frame: pd.DataFrame, x: str = "speed", y: str = "sink_rate"):
     return fig, left_out
 
 
+def profile_figure(frame: pd.DataFrame, x: str, metrics: Sequence[str], t_crit: float = 200.0):
+    """``metrics`` against the one input ``x`` that varies, for a dataset too thin for a map: a
+    sweep's mean over the set parameters that vary beside it, a pre-spin dataset's largest
+    minimum (one line per pre-spin mode, a gap where any row is not solved), as the maps do.
+    Returns (figure, rows left out)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4.0), squeeze=False)
+    prespin = "min_prespin" in metrics
+    modes = sorted(frame["tyre.prespin_mode"].unique()) if prespin else [None]
+    left_out = 0
+    for ax, metric in zip(axes[0], metrics, strict=True):
+        dropped_here = 0
+        for mode in modes:
+            part = frame if mode is None else frame[frame["tyre.prespin_mode"] == mode]
+            solved = _solved(part, metric)
+            dropped_here += int((~solved).sum())
+            values = part[metric].astype(float).where(solved)
+            by_x = values.groupby(part[x])
+            line = by_x.max().where(by_x.count() == by_x.size()) if prespin else by_x.mean()
+            name = {"whole": "whole wheel", "rim_only": "rim only"}.get(mode, mode)
+            ax.plot(line.index.to_numpy(dtype=float), line.to_numpy(), marker="o", label=name)
+        left_out = max(left_out, dropped_here)
+        if metric.endswith("temp_c"):
+            ax.axhline(t_crit, color="tab:red", linestyle="--", label=f"{t_crit:g} °C")
+        if ax.get_legend_handles_labels()[0] and (len(modes) > 1 or metric.endswith("temp_c")):
+            ax.legend()
+        ax.set_xlabel(label(x))
+        ax.set_ylabel(label(metric))
+        ax.grid(alpha=0.3)
+        over = _varying(
+            frame[_solved(frame, metric)], (x, "tyre.prespin_mode") if prespin else (x,)
+        )
+        how = "largest over " if prespin else "mean over "
+        ax.set_title(textwrap.fill(how + over, 70) if over else "")
+    fig.tight_layout()
+    return fig, left_out
+
+
 def tradeoff_figure(curve: pd.DataFrame, setting: float | None = None, target: float | None = None):
     """Exceedance probability against the pre-spin setting (robust design)."""
     plt = _pyplot()
@@ -308,6 +346,42 @@ def select(frame: pd.DataFrame, where: Mapping[str, Any]) -> pd.DataFrame:
     return frame
 
 
+def map_axes(frame: pd.DataFrame, x: str | None = None, y: str | None = None):
+    """(x, y) of a dataset's map: each given one checked (a column of numbers with two values or
+    more), the others the inputs that vary most (scenario inputs before set parameters); y is
+    None where only one input varies (:func:`profile_figure`). Raises ValueError naming the
+    option, the column and the inputs that vary."""
+    from touchdown.params import INPUT_NAMES
+
+    def numbers(name):
+        column = frame[name]
+        return pd.api.types.is_numeric_dtype(column) and not pd.api.types.is_bool_dtype(column)
+
+    order = {name: i for i, name in enumerate(INPUT_NAMES)}
+    varying = [
+        c for c in frame.columns
+        if (c in order or "." in c) and numbers(c) and frame[c].nunique() > 1
+    ]  # fmt: skip
+    varying.sort(key=lambda c: (c not in order, -frame[c].nunique(), order.get(c, 0)))
+    shown = f"inputs that vary: {', '.join(varying) or 'none'}"
+    for option, name in (("x", x), ("y", y)):
+        if name is None:
+            continue
+        if name not in frame:
+            raise ValueError(f"--{option} {name!r}: no such column in the dataset ({shown})")
+        if name not in varying:
+            held = "holds no numbers" if not numbers(name) else "holds one value"
+            raise ValueError(f"--{option} {name} {held}: an axis needs numbers that vary ({shown})")
+    if x is not None and x == y:
+        raise ValueError(f"--x and --y are both {x}: give two inputs ({shown})")
+    x = x or next((c for c in varying if c != y), None)
+    if x is None and y is not None:
+        raise ValueError(f"--y {y} is the only input that varies: a profile takes it as --x")
+    if x is None:
+        raise ValueError(f"no input varies in the dataset: nothing to draw against ({shown})")
+    return x, y or next((c for c in varying if c != x), None)
+
+
 def plot_dataset(
     directory: str | Path,
     out: str | Path,
@@ -318,8 +392,10 @@ def plot_dataset(
     """Figures for a sweep or pre-spin dataset directory; returns (written paths, rows left out).
 
     Sweeps: maps of peak temperature and wear over ``x`` × ``y`` (default: the two inputs with
-    the most distinct values) and the peak-temperature distribution. Pre-spin datasets: the map.
-    ``where`` keeps the rows of one slice first (:func:`select`), e.g. ``{"prespin": 0}``.
+    the most distinct values, :func:`map_axes`) and the peak-temperature distribution. Pre-spin
+    datasets: the map. Where one input varies, a profile against it replaces the map
+    (``*_profile`` files). ``where`` keeps the rows of one slice first (:func:`select`), e.g.
+    ``{"prespin": 0}``. Raises ValueError where no row is ok.
     """
     from touchdown.sweep import read_dataset
 
@@ -327,10 +403,11 @@ def plot_dataset(
     if frame.empty:
         raise ValueError(f"{directory}: no part-*.parquet files")
     frame = select(frame, where or {})
-    inputs = [c for c in ("speed", "sink_rate", "prespin", "mu", "t_runway") if c in frame]
-    varying = sorted(inputs, key=lambda c: -frame[c].nunique())
-    x = x or varying[0]
-    y = y or (varying[1] if len(varying) > 1 else varying[0])
+    x, y = map_axes(frame, x, y)
+    metric = "min_prespin" if "min_prespin" in frame else "peak_temp_c"
+    if not _solved(frame, metric).any():
+        counts = ", ".join(f"{n} {status}" for status, n in frame["status"].value_counts().items())
+        raise ValueError(f"none of the {len(frame)} rows is ok ({counts}): nothing to plot")
     out = Path(out)
     sliced = ", ".join(f"{name} = {value}" for name, value in (where or {}).items())
 
@@ -340,11 +417,18 @@ def plot_dataset(
             fig.tight_layout()
         return save(fig, out / name)
 
-    if "min_prespin" in frame:
+    if metric == "min_prespin":
+        if y is None:
+            fig, left_out = profile_figure(frame, x, ["min_prespin"])
+            return saved(fig, "min_prespin_profile"), left_out
         fig, left_out = prespin_figure(frame, x, y)
         return saved(fig, "min_prespin_map"), left_out
-    fig, left_out = map_figure(frame, x, y, ["peak_temp_c", "wear_g"])
-    written = saved(fig, "peak_temp_and_wear_map")
+    if y is None:
+        fig, left_out = profile_figure(frame, x, ["peak_temp_c", "wear_g"])
+        written = saved(fig, "peak_temp_and_wear_profile")
+    else:
+        fig, left_out = map_figure(frame, x, y, ["peak_temp_c", "wear_g"])
+        written = saved(fig, "peak_temp_and_wear_map")
     fig, _ = distribution_figure(frame)
     return written + saved(fig, "peak_temp_distribution"), left_out
 
@@ -352,9 +436,11 @@ def plot_dataset(
 __all__ = [
     "distribution_figure",
     "landing_figure",
+    "map_axes",
     "map_figure",
     "plot_dataset",
     "prespin_figure",
+    "profile_figure",
     "save",
     "select",
     "tradeoff_figure",
