@@ -107,6 +107,17 @@ def test_a_missing_cell_is_the_default_and_a_nan_number_is_refused():
             td.build_table(pd.DataFrame({"speed": column}))
 
 
+def test_a_series_is_one_row_and_a_row_that_is_no_mapping_is_named():
+    """A Series (a row of another table) raised TypeError 'float object is not iterable', a
+    list holding a number 'int object is not iterable'."""
+    table = td.build_table(pd.Series({"speed": 60.0, "prespin": 0.5}))
+    assert (len(table), table["speed"][0], table["prespin"][0]) == (1, 60.0, 0.5)
+    with pytest.raises(td.InputError, match=r"scenarios: row 1 = 2 is not allowed: each row"):
+        td.build_table([{"speed": 60.0}, 2])
+    with pytest.raises(td.InputError, match="scenarios = str is not allowed"):
+        td.build_table("speed")
+
+
 def test_parameter_file_errors_name_the_file_and_key(tmp_path):
     bad_type = tmp_path / "bad_type.toml"
     bad_type.write_text('[tyre]\ninertia = "heavy"\n')

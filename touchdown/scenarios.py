@@ -153,13 +153,22 @@ def _rows(scenarios: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
         rows = pd.DataFrame([{}])
     elif isinstance(scenarios, pd.DataFrame):
         rows = scenarios.reset_index(drop=True)
+    elif isinstance(scenarios, pd.Series):  # one row, e.g. a row of another table
+        rows = pd.DataFrame([scenarios.to_dict()])
     elif isinstance(scenarios, Mapping):
         if any(isinstance(v, (list, tuple, np.ndarray)) for v in scenarios.values()):
             rows = pd.DataFrame(dict(scenarios))
         else:
             rows = pd.DataFrame([dict(scenarios)])
-    elif isinstance(scenarios, Iterable):
-        records = [dict(r) for r in scenarios]
+    elif isinstance(scenarios, Iterable) and not isinstance(scenarios, (str, bytes)):
+        records = list(scenarios)
+        for i, record in enumerate(records):
+            if not isinstance(record, (Mapping, pd.Series)):
+                raise InputError(
+                    f"scenarios: row {i} = {record!r} is not allowed: each row must be a mapping "
+                    "of names to values"
+                )
+        records = [dict(r) for r in records]
         if not records:
             raise InputError("scenarios is empty: give at least one row")
         rows = pd.DataFrame(records)
@@ -170,7 +179,7 @@ def _rows(scenarios: Any) -> tuple[pd.DataFrame, pd.DataFrame]:
     else:
         raise InputError(
             f"scenarios = {type(scenarios).__name__} is not allowed: must be a DataFrame, a "
-            "mapping or a sequence of mappings"
+            "mapping, a Series or a sequence of mappings"
         )
     if len(rows) == 0:
         raise InputError("scenarios is empty: give at least one row")
@@ -198,10 +207,11 @@ def build_table(
     """Resolve every parameter of every row into one validated table.
 
     Args:
-        scenarios: a DataFrame, a sequence of mappings or one mapping whose keys are scenario
-            inputs (``speed``, ``sink_rate``, ...) or dotted parameter names; None for one row
-            of defaults. A key missing from one mapping, or a DataFrame's pd.NA, None or missing
-            text, leaves that row's value to the layers below (a NaN number is refused).
+        scenarios: a DataFrame, a sequence of mappings, or one mapping or Series (one row),
+            whose keys are scenario inputs (``speed``, ``sink_rate``, ...) or dotted parameter
+            names; None for one row of defaults. A key missing from one mapping, or a
+            DataFrame's pd.NA, None or missing text, leaves that row's value to the layers below
+            (a NaN number is refused).
         preset: name of a shipped preset (``default``).
         params: a TOML parameter file, or a mapping of dotted names.
         overrides: dotted name -> value applied to every row (the CLI's ``--set``).
