@@ -354,7 +354,8 @@ def simulate(
 
     Returns:
         DataFrame with the inputs, the metrics of MODEL.md section 10, ``bounced``, ``ok``,
-        ``status`` and diagnostics (``smooth_*``, ``final_*``, heat stored and lost).
+        ``status`` and diagnostics (``smooth_*``, ``final_*``, heat stored and lost): a row per
+        scenario in the order given, indexed 0..n-1 (a DataFrame's own index is not kept).
 
     Raises:
         InputError: bad input, or a row whose thermal step is above the stable limit.
