@@ -244,7 +244,8 @@ def profile_figure(frame: pd.DataFrame, x: str, metrics: Sequence[str], t_crit: 
     plt = _pyplot()
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4.0), squeeze=False)
     prespin = "min_prespin" in metrics
-    modes = sorted(frame["tyre.prespin_mode"].unique()) if prespin else [None]
+    by_mode = prespin and "tyre.prespin_mode" in frame
+    modes = sorted(frame["tyre.prespin_mode"].unique()) if by_mode else [None]
     left_out = 0
     for ax, metric in zip(axes[0], metrics, strict=True):
         dropped_here = 0
@@ -265,9 +266,8 @@ def profile_figure(frame: pd.DataFrame, x: str, metrics: Sequence[str], t_crit: 
         ax.set_xlabel(label(x))
         ax.set_ylabel(label(metric))
         ax.grid(alpha=0.3)
-        over = _varying(
-            frame[_solved(frame, metric)], (x, "tyre.prespin_mode") if prespin else (x,)
-        )
+        lines = (x, "tyre.prespin_mode") if by_mode else (x,)  # a mode is a line, not a mean
+        over = _varying(frame[_solved(frame, metric)], lines)
         how = "largest over " if prespin else "mean over "
         ax.set_title(textwrap.fill(how + over, 70) if over else "")
     fig.tight_layout()
