@@ -41,6 +41,21 @@ def test_safe_and_unreachable_rows_are_reported():
     assert cool["status"] == "safe_at_zero" and cool["min_prespin"] == 0.0 and cool["converged"]
 
 
+def test_a_minimum_whose_tread_still_skids_at_t_end_is_not_settled_not_solved():
+    """A light landing (0.5 m/s sink) is still skidding at SMALL's 0.12 s at its minimum: its
+    peak may yet rise, so the answer is not trusted (it was `solved`). Run to 0.3 s it settles,
+    and needs more pre-spin (0.054 against 0.045). On the shipped map at the default 0.2 s, 44
+    of 451 solved rows were still skidding, their minima up to 0.098 low against t_end 0.3 s."""
+    light = [{"sink_rate": 0.5, "speed": 95.0}]
+    row = min_prespin(light, t_crit=150.0, overrides=SMALL).iloc[0]
+    assert row["status"] == "not_settled" and not row["converged"] and not row["ok"]
+    assert row["peak_temp_at_min_c"] <= 150.0  # safe up to t_end, and reported so
+    at_min = td.simulate([{**light[0], "prespin": row["min_prespin"]}], overrides=SMALL)
+    assert at_min["status"][0] == "not_settled"
+    longer = min_prespin(light, t_crit=150.0, overrides={**SMALL, "numerics.t_end": 0.3}).iloc[0]
+    assert longer["status"] == "solved" and longer["min_prespin"] > row["min_prespin"]
+
+
 def test_the_default_range_reaches_over_spin():
     # MODEL.md section 12: p_max = 1.5 by default; a rim-only pre-spin can need more than 1
     rim_only = {**SMALL, "tyre.wheel_model": "ring", "tyre.prespin_mode": "rim_only"}

@@ -42,11 +42,14 @@ from touchdown.scenarios import (
     check_value,
     unstable_rows,
 )
+from touchdown.simulate import NOT_SETTLED as STILL_SKIDDING
 
 #: statuses of a row
-PRESPIN_STATUS = ("solved", "safe_at_zero", "unreachable", "not_converged", "unstable")
-SAFE_AT_ZERO = SAFE_AT_START  # the search's codes, then one of this module's
-UNSTABLE = 4
+PRESPIN_STATUS = (
+    "solved", "safe_at_zero", "unreachable", "not_converged", "unstable", "not_settled"
+)  # fmt: skip
+SAFE_AT_ZERO = SAFE_AT_START  # the search's codes, then this module's
+UNSTABLE, NOT_SETTLED = 4, 5
 RESULT_COLUMNS = ("min_prespin", "peak_temp_at_min_c", "iterations", "converged", "status")
 #: default largest pre-spin considered (MODEL.md section 12): the wheel may be over-spun, and a
 #: rim-only pre-spin needs more than 1 on fast, hard landings
@@ -64,9 +67,12 @@ def solver_kernel(
     (p, peak at p, iterations, converged, status), each (batch,)."""
     kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
 
-    def peak(params, prespin):
+    def metrics(params, prespin):
         landing = dataclasses.replace(params.landing, prespin=prespin)
-        return kernel(dataclasses.replace(params, landing=landing))[0]["peak_temp_c"]
+        return kernel(dataclasses.replace(params, landing=landing))[0]
+
+    def peak(params, prespin):
+        return metrics(params, prespin)["peak_temp_c"]
 
     def peak_and_slope(params, prespin):
         # only the pre-spin carries a tangent: every other input is a constant of the jvp
@@ -87,7 +93,13 @@ def solver_kernel(
         p, excess, iterations, status = search(
             excess_and_slope, grid, scanned - t_crit, tolerance, max_iter
         )
-        converged = (status == SOLVED) | (status == SAFE_AT_ZERO)
+        # a safe answer holds only if the tread has stopped slipping by t_end: the peak is a
+        # max over time, so one still skidding may yet rise past t_crit (an unreachable row's
+        # peak is above it already)
+        safe = (status == SOLVED) | (status == SAFE_AT_ZERO)
+        settling = metrics(params, p)["status"] == STILL_SKIDDING
+        status = jnp.where(safe & settling, NOT_SETTLED, status)
+        converged = safe & ~settling
         return p, excess + t_crit, iterations, converged, status
 
     return jax.jit(solve)
@@ -183,8 +195,10 @@ def min_prespin(
 
     Returns:
         DataFrame: the inputs, ``min_prespin``, ``peak_temp_at_min_c``, ``iterations``,
-        ``converged``, ``status`` (solved, safe_at_zero, unreachable, not_converged, unstable),
-        ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
+        ``converged``, ``status`` (solved, safe_at_zero, unreachable, not_converged, unstable,
+        not_settled: safe up to ``numerics.t_end`` but the tread still skids there, so its peak
+        may yet rise: raise t_end), ``t_crit_c``, and ``omega0_at_min_rad_s`` =
+        min_prespin * speed / R.
     """
     t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
     n_scan = check_count("n_scan", n_scan, 2, 200)
