@@ -28,6 +28,7 @@ spec_text = f"""
 name = "static_envelope"
 [fixed]
 prespin = 0.0
+"numerics.t_end" = 0.3  # as the default sweep: light landings still skid at 0.2 s
 {"".join(f'"{k}" = {v}' + chr(10) for k, v in NUMERICS.items())}
 [axes.sink_rate]
 range = [0.5, 5.0, {4 if SMALL else 10}]
@@ -51,7 +52,7 @@ print("left out:", left_out)
 # %%
 population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
 rows = population.design().head(64 if SMALL else 2000)
-landings = td.simulate(rows, overrides=NUMERICS)
+landings = td.simulate(rows, overrides={**population.fixed, **NUMERICS})  # the file's t_end too
 figure, dropped = plot.distribution_figure(landings, "peak_temp_c")
 plot.save(figure, FIGURES / "02_population_peak_temperature")
 print(f"{(landings['peak_temp_c'] > 200).mean():.1%} of the static landings exceed 200 °C")

@@ -26,7 +26,10 @@ speeds = np.linspace(55.0, 95.0, 3 if SMALL else 9)
 sinks = np.linspace(0.5, 5.0, 3 if SMALL else 10)
 rows = [{"speed": float(v), "sink_rate": float(s)} for s in sinks for v in speeds]
 modes = ("whole", "rim_only")
-prespin = td.min_prespin(rows, t_crit=200.0, prespin_modes=modes, overrides=NUMERICS)
+# light landings still skid at the default 0.2 s, where their peak is not yet final: run to 0.3 s
+# as the shipped map does (docs/prespin.md, status not_settled)
+settled = {**NUMERICS, "numerics.t_end": 0.3}
+prespin = td.min_prespin(rows, t_crit=200.0, prespin_modes=modes, overrides=settled)
 print(prespin.groupby("tyre.prespin_mode")["status"].value_counts())
 
 # %%
@@ -48,7 +51,7 @@ design = design_prespin(
     target=0.1 if SMALL else 0.01,
     check=landings[1000 : 1000 + 4 * size],
     curve_points=5 if SMALL else 16,  # 0.1 apart over [0, 1.5]
-    overrides=NUMERICS,
+    overrides={**population.fixed, **NUMERICS},  # its t_end: a peak is final once settled
 )
 print(
     f"setting {design['setting']:.3f}: exceedance {design['exceedance']:.2%} on the population, "
