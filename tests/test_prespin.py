@@ -162,6 +162,30 @@ def test_bracketed_search_on_an_analytic_function():
     assert int(iterations.max()) < 30
 
 
+def test_bracketed_search_returns_the_aux_value_of_its_answer():
+    """The value carried beside g (the pre-spin solver's touchdown status) is the one computed at
+    the returned x, for every status: here aux(x) = 10 x, so a value kept from an unsafe trial, or
+    a scan point other than the answer, shows as a mismatch."""
+    import jax.numpy as jnp
+
+    from touchdown import _roots
+
+    c = jnp.asarray([0.3, 0.0, 2.0, 0.7, 0.04])  # solved, at the start, unreachable, solved x 2
+    grid = jnp.linspace(0.0, 1.0, 6)
+
+    def g_slope_aux(x):
+        return c - x**2, -2.0 * x, 10.0 * x
+
+    scanned = c[:, None] - grid[None, :] ** 2
+    aux_grid = jnp.broadcast_to(10.0 * grid, scanned.shape)
+    x, g, _, status, aux = _roots.search(g_slope_aux, grid, scanned, 1e-6, 30, aux_grid)
+    assert status.tolist()[:3] == [_roots.SOLVED, _roots.SAFE_AT_START, _roots.UNREACHABLE]
+    np.testing.assert_array_equal(aux, 10.0 * x)
+    bare = _roots.search(lambda x: g_slope_aux(x)[:2], grid, scanned, 1e-6, 30)
+    for with_aux, without in zip((x, g, status), (bare[0], bare[1], bare[3]), strict=True):
+        np.testing.assert_array_equal(with_aux, without)  # carrying aux changes nothing else
+
+
 def test_bracketed_search_on_a_convex_function_with_roots_next_to_grid_points():
     """g(x) = exp(-5 x) - c, convex like the peak temperature in the pre-spin: Newton from the
     safe end overshoots past the bracket where the root lies just above a grid point. The chord

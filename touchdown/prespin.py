@@ -9,7 +9,8 @@ that leaves the bracket, or a slope that is not negative, falls back to the chor
 after a fallback; a step landing within tol/2 of an end probes tol/2 inside it, so the bracket
 closes from both sides (:mod:`touchdown._roots`). The answer is the safe end b once
 b - a <= tolerance: its peak is <= t_crit and the true threshold lies within the tolerance below
-it.
+it. The search keeps the status of the touchdown at the answer: one whose tread still skids at
+t_end is ``not_settled``, since its peak may yet rise.
 """
 
 from __future__ import annotations
@@ -67,16 +68,10 @@ def solver_kernel(
     (p, peak at p, iterations, converged, status), each (batch,)."""
     kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
 
-    def metrics(params, prespin):
+    def peak_and_status(params, prespin):
         landing = dataclasses.replace(params.landing, prespin=prespin)
-        return kernel(dataclasses.replace(params, landing=landing))[0]
-
-    def peak(params, prespin):
-        return metrics(params, prespin)["peak_temp_c"]
-
-    def peak_and_slope(params, prespin):
-        # only the pre-spin carries a tangent: every other input is a constant of the jvp
-        return jax.jvp(lambda p: peak(params, p), (prespin,), (jnp.ones_like(prespin),))
+        metrics = kernel(dataclasses.replace(params, landing=landing))[0]
+        return metrics["peak_temp_c"], metrics["status"]
 
     def solve(params, t_crit, p_max, tolerance):
         n = params.landing.prespin.shape[0]
@@ -84,20 +79,25 @@ def solver_kernel(
         grid = jnp.linspace(0.0, 1.0, n_scan, dtype=dtype) * p_max  # (n_scan,)
         # the scan: every row at every grid point, one batch of n * n_scan landings
         tiled = jax.tree.map(lambda x: jnp.repeat(x, n_scan), params)
-        scanned = peak(tiled, jnp.tile(grid, n)).reshape(n, n_scan)
+        scanned, scanned_status = peak_and_status(tiled, jnp.tile(grid, n))
 
-        def excess_and_slope(prespin):
-            value, slope = peak_and_slope(params, prespin)
-            return value - t_crit, slope
+        def excess_slope_status(prespin):
+            # only the pre-spin carries a tangent: every other input is a constant of the jvp
+            value, slope, status = jax.jvp(
+                lambda p: peak_and_status(params, p), (prespin,), (jnp.ones_like(prespin),),
+                has_aux=True,
+            )  # fmt: skip
+            return value - t_crit, slope, status
 
-        p, excess, iterations, status = search(
-            excess_and_slope, grid, scanned - t_crit, tolerance, max_iter
-        )
+        p, excess, iterations, status, touchdown_status = search(
+            excess_slope_status, grid, scanned.reshape(n, n_scan) - t_crit, tolerance, max_iter,
+            scanned_aux=scanned_status.reshape(n, n_scan),
+        )  # fmt: skip
         # a safe answer holds only if the tread has stopped slipping by t_end: the peak is a
         # max over time, so one still skidding may yet rise past t_crit (an unreachable row's
-        # peak is above it already)
+        # peak is above it already). The search kept the status of the touchdown at its answer.
         safe = (status == SOLVED) | (status == SAFE_AT_ZERO)
-        settling = metrics(params, p)["status"] == STILL_SKIDDING
+        settling = touchdown_status == STILL_SKIDDING
         status = jnp.where(safe & settling, NOT_SETTLED, status)
         converged = safe & ~settling
         return p, excess + t_crit, iterations, converged, status
