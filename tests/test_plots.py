@@ -138,7 +138,7 @@ def test_map_axes_are_numbers_that_vary_and_bad_ones_are_named():
 def test_prespin_map_shows_the_largest_minimum_over_other_inputs_and_blanks_unsolved_cells():
     grid = [(v, s, c) for c in ("cold", "hot") for s in (1.0, 3.0) for v in (60.0, 90.0)]
     frame = pd.DataFrame(grid, columns=["speed", "sink_rate", "case"])
-    frame["min_prespin"] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.1, 0.2, 1.0]
+    frame["min_prespin"] = [0.1, 0.2, 0.3, 0.4, 0.5, 0.1, 0.2, np.nan]
     frame["ok"] = [True] * 7 + [False]  # the hot day at (90 m/s, 3 m/s) is unreachable
     figure, left_out = plot.prespin_figure(frame)
     shown = np.ma.filled(figure.axes[0].collections[0].get_array(), np.nan).reshape(2, 2)

@@ -36,7 +36,8 @@ def test_safe_and_unreachable_rows_are_reported():
     rows = [{"sink_rate": 0.5, "speed": 55.0}, {"sink_rate": 2.5, "speed": 75.6}]
     hot = min_prespin(rows[1:], t_crit=60.0, p_max=0.05, overrides=SMALL).iloc[0]
     assert hot["status"] == "unreachable"
-    assert hot["min_prespin"] == 0.05 and not hot["converged"] and hot["peak_temp_at_min_c"] > 60
+    assert np.isnan(hot["min_prespin"]) and np.isnan(hot["omega0_at_min_rad_s"])  # no minimum
+    assert not hot["converged"] and hot["peak_temp_at_min_c"] > 60  # the peak at p_max
     cool = min_prespin(rows[:1], t_crit=400.0, overrides=SMALL).iloc[0]
     assert cool["status"] == "safe_at_zero" and cool["min_prespin"] == 0.0 and cool["converged"]
 
@@ -65,7 +66,8 @@ def test_the_default_range_reaches_over_spin():
     assert over["status"] == "solved" and 1.0 < over["min_prespin"] < 1.5
     assert over["peak_temp_at_min_c"] <= t_crit
     capped = min_prespin([{}], t_crit=t_crit, p_max=1.0, overrides=rim_only).iloc[0]
-    assert capped["status"] == "unreachable" and capped["min_prespin"] == 1.0
+    assert capped["status"] == "unreachable" and np.isnan(capped["min_prespin"])
+    assert capped["peak_temp_at_min_c"] == pytest.approx(peak[0], abs=1e-3)  # the peak at p_max
 
 
 def test_both_prespin_modes_side_by_side_and_bad_input(capsys):

@@ -25,7 +25,7 @@ import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
-from touchdown._roots import SAFE_AT_START, SOLVED, search
+from touchdown._roots import SAFE_AT_START, SOLVED, UNREACHABLE, search
 from touchdown.batch import (
     _row_sharding,
     batched_kernel,
@@ -143,7 +143,8 @@ def solve_table(
     chunk_size: int,
     devices: int | None,
 ) -> dict[str, np.ndarray]:
-    """Run the solver on every row of a resolved table (thermally unstable rows are marked)."""
+    """Run the solver on every row of a resolved table (thermally unstable rows are marked;
+    ``min_prespin`` is NaN where no pre-spin up to ``p_max`` is safe)."""
     n = len(table)
     out = {
         "min_prespin": np.full(n, np.nan),
@@ -162,6 +163,9 @@ def solve_table(
         )
         for name, values in zip(RESULT_COLUMNS, result, strict=True):
             out[name][rows] = np.asarray(values)[: rows.size]
+    # no pre-spin up to p_max is safe: there is no minimum (the peak at p_max is kept), as the
+    # rotor sizing has no height for an unreachable target
+    out["min_prespin"][out["status"] == UNREACHABLE] = np.nan
     return out
 
 
@@ -195,10 +199,10 @@ def min_prespin(
 
     Returns:
         DataFrame: the inputs, ``min_prespin``, ``peak_temp_at_min_c``, ``iterations``,
-        ``converged``, ``status`` (solved, safe_at_zero, unreachable, not_converged, unstable,
-        not_settled: safe up to ``numerics.t_end`` but the tread still skids there, so its peak
-        may yet rise: raise t_end), ``t_crit_c``, and ``omega0_at_min_rad_s`` =
-        min_prespin * speed / R.
+        ``converged``, ``status`` (solved, safe_at_zero, unreachable: even ``p_max`` is too hot,
+        min_prespin NaN and the peak that at p_max; not_converged, unstable, not_settled: safe up
+        to ``numerics.t_end`` but the tread still skids there, so its peak may yet rise: raise
+        t_end), ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
     """
     t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
     n_scan = check_count("n_scan", n_scan, 2, 200)
