@@ -288,7 +288,7 @@ def run_table(
     """Run every row of a resolved table; rows in ``skip`` get NaN metrics and status unstable.
 
     Each chunk is one call of the jitted kernel with its rows split evenly over ``devices``
-    local devices (None: all); the numbers do not depend on the split.
+    local devices (None: all); the split moves the numbers by rounding alone.
 
     Returns:
         metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``).
