@@ -13,7 +13,9 @@ Public API (everything else may change):
 - :func:`load_spec`, :func:`run_sweep`, :func:`read_dataset`, :func:`read_history`: sweeps from
   TOML definitions into parquet datasets, and reading them back.
 - :func:`batched_kernel`, :func:`simulate_scenario`, :class:`Params`, :class:`Config`: the pure
-  JAX functions and pytrees, for gradients and custom batching.
+  JAX functions and pytrees, for gradients and custom batching; :func:`params_batch` stacks a
+  table's rows into a ``Params`` batch, :func:`params_from_flat` / :func:`params_to_flat` convert
+  between ``Params`` and dotted parameter names.
 - :func:`compile_small_loops_whole`: before the first computation, the XLA:CPU loop setting the
   command line uses (docs/sweeps.md, Devices).
 - :data:`REGISTRY`, :data:`SURFACES`: parameter metadata (dotted names, units, ranges) and
