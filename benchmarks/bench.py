@@ -65,24 +65,19 @@ def _parse() -> argparse.Namespace:
 
 ARGS = _parse() if __name__ == "__main__" else None
 if ARGS is not None:
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    from touchdown.batch import compile_small_loops_whole
+    from touchdown import runtime
 
-    compile_small_loops_whole()  # as the command line does (an XLA_FLAGS of your own stands)
-    jax.config.update("jax_num_cpu_devices", ARGS.devices or cores)
-    jax.config.update("jax_enable_x64", True)  # float64 rows need it; float32 rows stay float32
+    # as the command line does (an XLA_FLAGS of your own stands), with no compilation cache:
+    # the compile times are measured
+    runtime.start(ARGS.devices, cache_dir=False)
+    runtime.use_precision("float64")  # float64 rows need it; float32 rows stay float32
 
 import numpy as np  # noqa: E402
 
 import touchdown as td  # noqa: E402
-from touchdown.batch import (  # noqa: E402
-    _row_sharding,
-    batched_kernel,
-    cpu_sub_batch,
-    local_devices,
-    params_batch,
-)
-from touchdown.params import STATIC_NAMES, config_from_flat  # noqa: E402
+from touchdown.batch import batched_kernel, params_batch  # noqa: E402
+from touchdown.runtime import cpu_sub_batch, local_devices, row_sharding  # noqa: E402
+from touchdown.scenarios import config_of  # noqa: E402
 
 
 def envelope(n: int, seed: int = 0) -> list[dict]:
@@ -97,10 +92,6 @@ def envelope(n: int, seed: int = 0) -> list[dict]:
             strict=True,
         )
     ]
-
-
-def _config(table):
-    return config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
 
 
 def _best(fn, repeats: int) -> float:
@@ -133,8 +124,8 @@ def _prepared(n: int, precision: str, devices=None, preset: str = "default", ove
     used = local_devices(devices)
     size = -(-n // len(used)) * len(used)  # whole shares per device
     table = td.build_table(envelope(size), preset=preset, overrides=overrides)
-    config = _config(table)
-    params = jax.device_put(params_batch(table, jnp_dtype(precision)), _row_sharding(used))
+    config = config_of(table)
+    params = jax.device_put(params_batch(table, jnp_dtype(precision)), row_sharding(used))
     kernel = batched_kernel(config, devices=devices)
     start = time.perf_counter()
     compiled = jax.jit(kernel).lower(params).compile()
@@ -227,9 +218,9 @@ def _compiled_derivative(
     envelope rows: ``mode`` "jvp" (in the pre-spin) or "grad" (of the sum, in every parameter);
     the kernel's ``differentiate`` (None: the tangents of every output)."""
     table = td.build_table(envelope(n, seed=2), overrides=overrides)
-    kernel = batched_kernel(_config(table), sub_batch=sub_batch, differentiate=differentiate)
+    kernel = batched_kernel(config_of(table), sub_batch=sub_batch, differentiate=differentiate)
     params = jax.device_put(
-        params_batch(table, jnp_dtype(precision)), _row_sharding(local_devices())
+        params_batch(table, jnp_dtype(precision)), row_sharding(local_devices())
     )
 
     def peak(p):
@@ -342,7 +333,7 @@ def _bandwidth(devices, megabytes: float = 512, repeats: int = 1) -> float:
     """Bytes/s of a float32 scale (read + write) of ``megabytes`` split over the devices, best of
     3: 512 MB measures main memory, 0.5 MB per device the L2 cache (then repeated in a loop)."""
     n = int(megabytes * 2**20 / 4) // len(devices) * len(devices)
-    x = jax.device_put(jax.numpy.ones(n, jax.numpy.float32), _row_sharding(devices))
+    x = jax.device_put(jax.numpy.ones(n, jax.numpy.float32), row_sharding(devices))
     scale = jax.jit(lambda a: jax.lax.fori_loop(0, repeats, lambda _, b: b * 1.0000001, a))
     jax.block_until_ready(scale(x))
     return 2 * x.nbytes * repeats / _best(lambda: scale(x), 3)
@@ -360,7 +351,7 @@ def limit(args) -> dict:
     # 256 dependent FMAs per element unrolled into one elementwise kernel (8 chains so latency
     # does not bind), on 64 K float32 per device (256 KB, in L2), repeated 20 times
     chains, depth, repeats, width = 8, 32, 20, 64 * 1024
-    y = jax.device_put(jax.numpy.ones((len(used) * width,), jax.numpy.float32), _row_sharding(used))
+    y = jax.device_put(jax.numpy.ones((len(used) * width,), jax.numpy.float32), row_sharding(used))
 
     @jax.jit
     def fma(a):
@@ -378,7 +369,7 @@ def limit(args) -> dict:
 
     # the stencil alone (update + reported temperature), one of the model's sub-batches per
     # device, 1000 steps, two per loop iteration as in the model
-    config = _config(td.build_table(envelope(1)))
+    config = config_of(td.build_table(envelope(1)))
     n_rows = cpu_sub_batch(config, jax.numpy.float32) * len(used)
     table = td.build_table(envelope(n_rows))
     params = params_batch(table, jax.numpy.float32)
@@ -404,7 +395,7 @@ def limit(args) -> dict:
 
     peak = jax.numpy.zeros((n_rows,), jax.numpy.float32)
     field, peak, params, source = (
-        jax.device_put(a, _row_sharding(used)) for a in (field, peak, params, source)
+        jax.device_put(a, row_sharding(used)) for a in (field, peak, params, source)
     )
     loop = jax.jit(
         lambda t, m, p, s: jax.lax.fori_loop(
@@ -479,11 +470,11 @@ def sub_batches(args) -> list[dict]:
     n = max(int(s) for s in args.sizes.split(","))
     used = local_devices(args.devices)
     table = td.build_table(envelope(n))
-    config = _config(table)
+    config = config_of(table)
     rows = []
     for precision in args.precisions.split(","):
         dtype = jnp_dtype(precision)
-        params = jax.device_put(params_batch(table, dtype), _row_sharding(used))
+        params = jax.device_put(params_batch(table, dtype), row_sharding(used))
         runs = {}
         for text in args.sub_batches.split(","):
             kernel = batched_kernel(
@@ -534,10 +525,9 @@ def prespin(args) -> dict:
 
 
 def turbine(args) -> dict:
-    """The approach phase: spin-ups (step doubling from 225 RK4 steps over 45 s, the default:
-    every row here runs at 225 and 450) and the sizing solver, 4096 designs (air speed 60-100 m/s
-    x rotor configurations), float32."""
-    from touchdown import approach
+    """The approach phase: spin-ups (diffrax, adaptive, the float32 default tolerance) and the
+    sizing solver, 4096 designs (air speed 60-100 m/s x rotor configurations), float32."""
+    from touchdown import approach, turbine
 
     rng = np.random.default_rng(5)
     n = 4096
@@ -555,22 +545,26 @@ def turbine(args) -> dict:
         )
     ]  # fmt: skip
     table = td.build_table(rows)
-    dtype = np.dtype("float32")
+    options = td.RunOptions(precision="float32", chunk_size=4096)
+    rtol = turbine.default_rtol(np.float32)
     target = np.full(n, 60.0)
-    spin = lambda: approach.run_spin(table, target, dtype=dtype, n_steps=225)  # noqa: E731
+    spin = lambda: approach.run_spin(table, target, options, rtol)  # noqa: E731
     size = lambda: approach.size_table(  # noqa: E731
-        table, target, dtype=dtype, max_height=2.0, tolerance=1e-4, n_steps=225, n_scan=8,
-        max_iter=40,
-    )  # fmt: skip
-    spin()  # compile
+        table, target, options, max_height=2.0, tolerance=1e-4, rtol=rtol
+    )
+    start = time.perf_counter()
+    spun = spin()  # compile
+    spin_compile_s = time.perf_counter() - start
     spin_s = _best(spin, args.repeats)
     size()
     size_s = _best(size, args.repeats)
     out = {
         "rows": n,
+        "spin_up_compile_and_first_s": round(spin_compile_s, 2),
         "spin_up_rows_per_s": round(n / spin_s, 1),
+        "spin_steps_max": int(spun["spin_steps"].max()),
         "sizing_rows_per_s": round(n / size_s, 1),
-        "sized_ok": int((size()["status"] == approach.SIZE_STATUS.index("solved")).sum()),
+        "sized_ok": int((size()["status"] == td.Status.SOLVED).sum()),
     }
     print(json.dumps({"turbine": out}), flush=True)
     return out
@@ -604,6 +598,22 @@ def design(args) -> dict:
     return out
 
 
+def machine_name(device) -> str:
+    """A short name of the machine for result files: ``cpu-amd-epyc-2c``, ``gpu-nvidia-h100``."""
+    if device.platform != "cpu":
+        return f"{device.platform}-" + "-".join(device.device_kind.lower().split()[:3])
+    model = ""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1]
+                break
+    except OSError:
+        pass
+    words = [w for w in model.lower().replace("(r)", "").split() if w.isalpha()][:3]
+    return "-".join(["cpu", *words, f"{os.cpu_count()}c"])
+
+
 def main() -> None:
     args = ARGS
     sections = {
@@ -635,14 +645,11 @@ def main() -> None:
         "command": " ".join(sys.argv),
     }
     print(json.dumps(results["machine"]), flush=True)
-    # a run of some sections gets its own file, so it never replaces a full run's
+    # one file per machine and date; a run of some sections gets its own name, so it never
+    # replaces a full run's
     suffix = "" if args.only == ALL_SECTIONS else "-" + args.only.replace(",", "-")
-    path = Path(
-        args.out
-        or Path(__file__).parent
-        / "results"
-        / f"{dt.date.today().isoformat()}-{devices[0].platform}{suffix}.json"
-    )
+    name = f"{machine_name(devices[0])}-{dt.date.today().isoformat()}{suffix}.json"
+    path = Path(args.out or Path(__file__).parent / "results" / name)
     path.parent.mkdir(parents=True, exist_ok=True)
     for name in args.only.split(","):
         results[name] = sections[name](args)

@@ -1,6 +1,6 @@
 """An independent NumPy implementation of the touchdown model, for speed and physics comparison.
 
-Written from ``../shared/spec/MODEL.md`` and ``docs/model.md`` (the numerical choices: semi-implicit
+Written from ``docs/model.md`` (the equations and the numerical choices: semi-implicit
 gear and spin steps, thermal sub-stepping, graded depth grid, explicit stencil, reported
 temperature window, Archard wear), sharing no code with the package: it imports nothing from
 ``touchdown``. It works the way a user without JAX would: one scenario at a time, a Python loop

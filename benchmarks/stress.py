@@ -6,8 +6,8 @@
 ``touchdown``: the ten numeric scenario inputs (speed, sink rate, pre-spin, mass, mu, the three
 temperatures, the drive torque, the inflation pressure) and the seven surfaces, drawn over their
 allowed ranges, simulated for 0.3 s with each friction model. ``approach``: the 17 numeric
-``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` (step doubling from
-225 RK4 steps), each ``ok`` row checked against a run at 4x its steps.
+``approach.*`` and ``turbine.*`` parameters, spun up over ``approach.time`` in float32 (adaptive
+steps, the default tolerance), each ``ok`` row checked against a float64 run at rtol 1e-10.
 ``parameters`` (not run by default): every numeric touchdown parameter at once (gear, tyre,
 friction, thermal, wear), with report_depth kept inside the grid and Burckhardt's C3 at most its
 full-slip bound (both refused otherwise), thermally unstable rows left out, mechanically
@@ -23,12 +23,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import warnings
 
 import numpy as np
 import pandas as pd
 
 import touchdown as td
-from touchdown.params import REGISTRY
+from touchdown import runtime, stability
+from touchdown.batch import SimulateJob
+from touchdown.params import REGISTRY, TRACED_NAMES
+from touchdown.scenarios import config_of, table_params
 from touchdown.surfaces import SURFACES
 
 SCENARIO_INPUTS = ("speed", "sink_rate", "prespin", "mass", "mu", "t_tread0", "t_runway", "t_air",
@@ -61,9 +65,6 @@ def approach_rows(n: int, seed: int = 1) -> pd.DataFrame:
 
 def parameter_rows(n: int, seed: int = 7) -> pd.DataFrame:
     """Every numeric touchdown parameter drawn; the rows whose thermal step is stable."""
-    from touchdown.params import TRACED_NAMES
-    from touchdown.scenarios import thermal_step_limit
-
     rng = np.random.default_rng(seed)
     names = [k for k in TRACED_NAMES if not k.startswith(("approach.", "turbine.", "rig."))]
     rows = pd.DataFrame({name: draw(name, n, rng) for name in names})
@@ -71,18 +72,15 @@ def parameter_rows(n: int, seed: int = 7) -> pd.DataFrame:
     full_slip = rows["friction.c1"] * (1.0 - np.exp(-rows["friction.c2"]))
     rows["friction.c3"] = np.minimum(rows["friction.c3"], full_slip)
     table = td.build_table(rows)
+    limit = stability.thermal_step_limit(table_params(table), config_of(table))
     step = table["numerics.dt"] * table["numerics.thermal_every"]
-    return rows[(step <= thermal_step_limit(table)).to_numpy()].reset_index(drop=True)
+    return rows[(step <= limit).to_numpy()].reset_index(drop=True)
 
 
 def run_marking_unstable(rows: pd.DataFrame, overrides: dict) -> pd.DataFrame:
     """As a sweep runs a chunk: rows with an unstable step get that status and are not run."""
-    from touchdown.batch import results_frame, run_table
-    from touchdown.scenarios import unstable_rows
-
-    table = td.build_table(rows, overrides=overrides)
-    skip = unstable_rows(table)
-    return results_frame(table, run_table(table, dtype=np.float32, skip=skip))
+    options = td.RunOptions(precision="float32", overrides=overrides)
+    return SimulateJob()(options.table(rows), options)
 
 
 def summary(frame: pd.DataFrame, metrics) -> dict:
@@ -99,28 +97,21 @@ def summary(frame: pd.DataFrame, metrics) -> dict:
     return out
 
 
-def off_finer(rows: pd.DataFrame, spun: pd.DataFrame, rtol: float = 1e-4) -> dict:
-    """Of the ``ok`` spin-ups, how many differ from a run at 4x their steps by more than ``rtol``
-    (final speed: of its value, floor 0.1 rad/s; works: of the larger work, floor 1 J), and the
-    largest such difference."""
-    from touchdown import approach
-
-    table = td.build_table(rows)
-    ok = spun["ok"].to_numpy()
-    worst = {"omega_final_rad_s": 0.0, "turbine_work_j": 0.0, "resisting_work_j": 0.0}
-    off = np.zeros(len(spun), bool)
-    for steps in np.unique(spun["rk4_steps"][ok]):
-        idx = np.flatnonzero(ok & (spun["rk4_steps"].to_numpy() == steps))
-        finer = approach.spin_fixed_steps(table.iloc[idx], np.full(idx.size, np.inf),
-                                          np.dtype("float32"), 4 * int(steps), 4096)  # fmt: skip
-        work = np.maximum(np.abs(finer["turbine_work_j"]), np.abs(finer["resisting_work_j"]))
-        for name, floor in (("omega_final_rad_s", 0.1), ("turbine_work_j", 1.0),
-                            ("resisting_work_j", 1.0)):  # fmt: skip
-            scale = np.maximum(np.abs(finer[name]) if name == "omega_final_rad_s" else work, floor)
-            error = np.abs(spun[name].to_numpy()[idx] - finer[name]) / scale
-            worst[name] = max(worst[name], float(error.max()))
-            off[idx] |= error > rtol
-    return {"rows": int(off.sum()), "largest": worst}
+def off_reference(rows: pd.DataFrame, spun: pd.DataFrame, rtol: float = 1e-4) -> dict:
+    """Of the ``ok`` float32 spin-ups, how many differ from a float64 run at rtol 1e-10 by more
+    than ``rtol`` (final speed: of its value, floor 0.1 rad/s; works: of the larger work, floor
+    1 J), and the largest such difference."""
+    fine = td.simulate_turbine(rows, rtol=1e-10, precision="float64")
+    ok = (spun["ok"] & fine["ok"]).to_numpy()
+    work = np.maximum(np.abs(fine["turbine_work_j"]), np.abs(fine["resisting_work_j"]))
+    worst, off = {}, np.zeros(len(spun), bool)
+    for name, floor in (("omega_final_rad_s", 0.1), ("turbine_work_j", 1.0),
+                        ("resisting_work_j", 1.0)):  # fmt: skip
+        scale = np.maximum(np.abs(fine[name]) if name == "omega_final_rad_s" else work, floor)
+        error = (np.abs(spun[name] - fine[name]) / scale).to_numpy()[ok]
+        worst[name] = float(error.max()) if error.size else 0.0
+        off[ok] |= error > rtol
+    return {"rows": int(off.sum()), "compared": int(ok.sum()), "largest": worst}
 
 
 def main() -> None:
@@ -129,21 +120,28 @@ def main() -> None:
     parser.add_argument("--only", default="touchdown,approach")
     parser.add_argument("--out", help="JSON file for the summary")
     args = parser.parse_args()
+    warnings.simplefilter("ignore", td.ImplausibleInputWarning)  # the draws are meant to be wild
+    runtime.use_precision("float64")  # the approach check's reference; the runs are float32
     results = {"touchdown_version": td.__version__}
     if "touchdown" in args.only:
         rows = touchdown_rows(args.rows)
         for model in ("constant", "burckhardt"):
-            out = td.simulate(rows, overrides={"friction.model": model, "numerics.t_end": 0.3})
+            settings = {"friction.model": model, "numerics.t_end": 0.3}
+            out = td.simulate(rows, overrides=settings, precision="float32")
             results[f"touchdown_{model}"] = summary(out, ("peak_temp_c", "wear_g"))
             print(json.dumps({model: results[f"touchdown_{model}"]}), flush=True)
     if "approach" in args.only:
         rows = approach_rows(args.rows)
-        out = td.simulate_turbine(rows)
+        out = td.simulate_turbine(rows, precision="float32")
         results["approach"] = summary(out, ("omega_final_rad_s", "terminal_omega_rad_s"))
-        results["approach"]["rk4_steps"] = {
-            int(k): int(v) for k, v in out["rk4_steps"].value_counts().sort_index().items()
-        }
-        results["approach"]["ok_rows_off_4x_steps"] = off_finer(rows, out)
+        steps = out["spin_steps"]
+        results["approach"]["spin_steps"] = {
+            "median": int(steps.median()), "max": int(steps.max()),
+            "not_converged_approach_time_min_s": float(
+                rows["approach.time"][out["status"] == "not_converged"].min()
+            ) if (out["status"] == "not_converged").any() else None,
+        }  # fmt: skip
+        results["approach"]["ok_rows_off_float64_reference"] = off_reference(rows, out)
         print(json.dumps({"approach": results["approach"]}), flush=True)
     if "parameters" in args.only:
         out = run_marking_unstable(parameter_rows(args.rows), {"numerics.t_end": 0.3})

@@ -20,7 +20,6 @@ from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
 from touchdown import plot
-from touchdown.prespin import design_prespin
 
 speeds = np.linspace(55.0, 95.0, 3 if SMALL else 9)
 sinks = np.linspace(0.5, 5.0, 3 if SMALL else 10)
@@ -45,7 +44,7 @@ print("unreachable or failed, left out:", left_out)
 population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
 landings = population.design().to_dict("records")
 size = 24 if SMALL else 256
-design = design_prespin(
+design = td.design_prespin(
     landings[:size],
     t_crit=200.0,
     target=0.1 if SMALL else 0.01,

@@ -21,7 +21,7 @@ import pandas as pd
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import approach, plot
+from touchdown import approach, plot, turbine
 
 configurations = {
     "2 blades": {},
@@ -34,7 +34,7 @@ curves = []
 for name, design in configurations.items():
     batch = td.params_batch(td.build_table([design]), np.float32)
     omega = tsr * 80.7 / (0.5 * float(batch.turbine.diameter[0]))
-    out = approach.turbine_output(batch, 80.7, omega)
+    out = turbine.turbine_output(batch, 80.7, omega)
     curves.append(pd.DataFrame({"configuration": name, "tsr": tsr, "cp": np.asarray(out["cp"])}))
 curves = pd.concat(curves, ignore_index=True)
 print(curves.loc[curves.groupby("configuration")["cp"].idxmax()].to_string(index=False))

@@ -1,13 +1,14 @@
 """Shared by the notebooks: TOUCHDOWN_SMALL=1 (CI) picks a coarse grid and few rows. Importing it
-starts JAX as the command line does: one CPU device per core and XLA:CPU compiling the mechanical
-sub-step loop whole (docs/sweeps.md, Devices; nothing changes once JAX has started)."""
+starts JAX as the command line does: one CPU device per core, XLA:CPU compiling the mechanical
+sub-step loop whole and the persistent compilation cache (docs/sweeps.md, Devices and Start-up;
+the device settings change nothing once JAX has started)."""
 
 import os
 from pathlib import Path
 
-from touchdown.cli import start_devices
+from touchdown import runtime
 
-start_devices(None)
+runtime.start()
 
 SMALL = os.environ.get("TOUCHDOWN_SMALL") == "1"
 #: numerics overrides: coarse in CI, the default resolution otherwise

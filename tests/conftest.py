@@ -1,34 +1,84 @@
 """Test numerics: float64 available and strict dtype promotion, so that any silent mixing of
 float32 and float64 inside the model fails loudly (the diffrax/equinox conftest habit). Two
 virtual CPU devices, as the command line gives a 2-core machine, so that sharded runs are tested,
-and XLA:CPU's small-loop size raised as the command line raises it."""
+and XLA:CPU's small-loop size raised as the command line raises it.
+
+Tests run what users run: the default preset unless a test names another. Most share one coarse
+resolution (:data:`helpers.SMALL`) and pad small batches alike (:data:`MIN_PADDED_ROWS`), so
+that they share compiled kernels.
+
+``TOUCHDOWN_COMPILE_REPORT=1`` prints, after the run, the XLA compilation seconds of the tests
+that compiled most (the fast tier's budget goes to compilations: CONTRIBUTING.md).
+"""
+
+import os
+from collections import defaultdict
 
 import jax
 import pytest
+from helpers import SMALL
 
-from touchdown.batch import compile_small_loops_whole
+from touchdown import batch
+from touchdown.runtime import compile_small_loops_whole
 
 compile_small_loops_whole()
+# the command line's persistent compilation cache stays off: every run of the suite compiles
+# cold (the fast tier is timed so), and nothing is written to the user's cache folder
+os.environ["TOUCHDOWN_CACHE_DIR"] = "off"
 jax.config.update("jax_num_cpu_devices", 2)
 jax.config.update("jax_enable_x64", True)
 jax.config.update("jax_numpy_dtype_promotion", "strict")
 
 
+#: small batches pad to at least this many rows, so that tests of 1 to 8 rows share one kernel
+#: per configuration instead of one per power of two (padding repeats the last row: it never
+#: changes a row's numbers, which test_batch checks with the package's own padding)
+MIN_PADDED_ROWS = 8
+
+
+@pytest.fixture(autouse=True, scope="session")
+def shared_padding():
+    mp = pytest.MonkeyPatch()
+    real = batch.padded_length
+
+    def padded_length(n, chunk_size, n_devices=1):
+        return real(max(n, min(MIN_PADDED_ROWS, chunk_size)), chunk_size, n_devices)
+
+    mp.setattr(batch, "padded_length", padded_length)
+    yield real
+    mp.undo()
+
+
 @pytest.fixture(scope="session")
 def small():
-    """A coarse but converged-enough configuration for tests that run many simulations."""
-    return {
-        "numerics.n_theta": 64,
-        "numerics.n_z": 12,
-        "numerics.t_end": 0.12,
-    }
+    """The coarse but converged-enough resolution most tests share (a copy: tests may add)."""
+    return dict(SMALL)
 
 
-@pytest.fixture(autouse=True)
-def physical_preset(monkeypatch, request):
-    """Tests run on the physical-estimate preset whose numbers they quote (inertia 31.4 kg m^2,
-    rigid wheel); tests of the calibrated preset ask for it by name or mark `calibrated`."""
-    if request.node.get_closest_marker("calibrated") is None:
-        from touchdown import scenarios
+# --- optional: where the compilation time goes ------------------------------------------------
 
-        monkeypatch.setitem(scenarios.PRESET_ALIASES, "default", "b747-400")
+_COMPILES: dict[str, list[float]] = defaultdict(lambda: [0, 0.0])
+_CURRENT = {"test": "collection"}
+
+if os.environ.get("TOUCHDOWN_COMPILE_REPORT") == "1":
+
+    def _listen(event: str, seconds: float, **_) -> None:
+        if event == "/jax/core/compile/backend_compile_duration":
+            entry = _COMPILES[_CURRENT["test"]]
+            entry[0] += 1
+            entry[1] += seconds
+
+    jax.monitoring.register_event_duration_secs_listener(_listen)
+
+    @pytest.hookimpl(hookwrapper=True)
+    def pytest_runtest_protocol(item, nextitem):
+        _CURRENT["test"] = item.nodeid
+        yield
+
+    def pytest_terminal_summary(terminalreporter):
+        total = sum(seconds for _, seconds in _COMPILES.values())
+        count = sum(n for n, _ in _COMPILES.values())
+        terminalreporter.write_line(f"XLA compilations: {count}, {total:.1f} s in all; most:")
+        ranked = sorted(_COMPILES.items(), key=lambda kv: -kv[1][1])[:25]
+        for test, (n, seconds) in ranked:
+            terminalreporter.write_line(f"  {seconds:6.1f} s {n:4d}  {test}")

@@ -1,21 +1,31 @@
-"""Shared helpers for tests: one scenario as a pytree, run through the public kernel."""
+"""Shared by the tests: the shared coarse resolution, one scenario as a pytree, gradient checks."""
 
 from __future__ import annotations
 
+import jax
 import jax.numpy as jnp
+import numpy as np
 
 import touchdown as td
-from touchdown.params import STATIC_NAMES, config_from_flat
+from touchdown.scenarios import config_of
+
+#: the coarse resolution most tests share, so that they share compiled kernels: 64 columns,
+#: 12 cells deep, the default 0.2 s (500 thermal steps)
+SMALL = {"numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.2}
+#: coarser and shorter still, for derivative checks, whose kernels take longest to compile
+TINY = {"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1, "numerics.t_max": 0.1}
+#: the same as --set options and as a sweep file's [fixed] lines
+SMALL_ARGS = [arg for name, value in SMALL.items() for arg in ("--set", f"{name}={value}")]
+SMALL_FIXED = "[fixed]\n" + "".join(f'"{name}" = {value}\n' for name, value in SMALL.items())
+#: the physical-estimate preset (rigid wheel, 31.4 kg m^2): tests quoting its numbers name it
+PHYSICAL = "b747-400"
 
 
-def scenario(row=None, **overrides):
+def scenario(row=None, preset: str = "default", **overrides):
     """(Params with scalar float64 leaves, Config) for one resolved row."""
-    table = td.build_table([row or {}], overrides=overrides)
-    config = config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
+    table = td.build_table([row or {}], preset=preset, overrides=overrides)
     params = td.params_batch(table, jnp.float64)
-    import jax
-
-    return jax.tree.map(lambda x: x[0], params), config
+    return jax.tree.map(lambda x: x[0], params), config_of(table)
 
 
 def with_value(params, dotted, value):
@@ -28,8 +38,6 @@ def with_value(params, dotted, value):
 def check_gradients(params, config, name, metrics, step, rtol):
     """Forward mode against central finite differences (step ``step`` in ``name``) and reverse
     mode (checkpointed) against forward mode, for the given metrics of one scenario."""
-    import jax
-    import numpy as np
 
     def f(x):
         out, _ = td.simulate_scenario(with_value(params, name, x), config)

@@ -12,9 +12,13 @@ import pytest
 
 import touchdown as td
 from touchdown.calibrate import calibrate, objective, read_reference
+from touchdown.cli import main
 
-#: three landings, the reference cases' inputs at a coarse resolution
-SMALL = {"numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.16}
+#: three landings, the reference cases' inputs at a coarse resolution; a fit runs one horizon,
+#: so the reference is made over that one too (t_max = t_end: no longer runs)
+SMALL = {
+    "numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.16, "numerics.t_max": 0.16,
+}  # fmt: skip
 ROWS = [
     {"case": "static", "speed": 75.6, "sink_rate": 2.5, "prespin": 0.0},
     {"case": "half", "speed": 75.6, "sink_rate": 2.5, "prespin": 0.5},
@@ -28,13 +32,25 @@ METRICS = ["peak_temp_c", "wear_g", "skid_time_s", "max_omega_rad_s"]
 def synthetic(tmp_path_factory):
     """A reference file made by the model itself at known parameter values."""
     inputs = [{k: v for k, v in r.items() if k != "case"} for r in ROWS]
-    # module scope runs before the per-test preset fixture: name the preset
     model = td.simulate(inputs, preset="b747-400", overrides={**SMALL, **TRUE}, precision="float64")
     frame = pd.DataFrame(ROWS)
     for metric in METRICS:
         frame[metric] = model[metric]
     frame["note"] = "synthetic"  # carried through
     path = tmp_path_factory.mktemp("ref") / "synthetic.csv"
+    frame.to_csv(path, index=False)
+    return path
+
+
+@pytest.fixture(scope="module")
+def reference_file(tmp_path_factory):
+    """A reference file of the synthetic one's form, its metric values made up: for checks that
+    refuse input before any simulation runs."""
+    frame = pd.DataFrame(ROWS)
+    for i, metric in enumerate(METRICS):
+        frame[metric] = [100.0 + i, 90.0 + i, 80.0 + i]
+    frame["note"] = "made up"
+    path = tmp_path_factory.mktemp("ref") / "made_up.csv"
     frame.to_csv(path, index=False)
     return path
 
@@ -48,6 +64,7 @@ def synthetic(tmp_path_factory):
     ],
     ids=["preset", "high", "low"],
 )
+@pytest.mark.slow
 def test_fit_recovers_known_parameters_from_any_start(synthetic, start, tmp_path):
     result = calibrate(
         synthetic,
@@ -68,6 +85,7 @@ def test_fit_recovers_known_parameters_from_any_start(synthetic, start, tmp_path
     assert td.load_param_file(path)["tyre.inertia"] == pytest.approx(result.values["tyre.inertia"])
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("band_weight", [0.0, 30.0])
 def test_fit_gradient_matches_finite_differences(synthetic, band_weight):
     obj = objective(
@@ -86,8 +104,8 @@ def test_fit_gradient_matches_finite_differences(synthetic, band_weight):
         np.testing.assert_allclose(grad[i], fd, rtol=1e-4, atol=1e-8)
 
 
-def test_bad_reference_files_are_named(tmp_path, synthetic):
-    frame = pd.read_csv(synthetic)
+def test_bad_reference_files_are_named(tmp_path, reference_file):
+    frame = pd.read_csv(reference_file)
     misspelt = tmp_path / "misspelt.csv"
     frame.rename(columns={"wear_g": "wear_gr"}).to_csv(misspelt, index=False)
     with pytest.raises(td.InputError, match=r"column 'wear_gr' .* did you mean 'wear_g'"):
@@ -97,47 +115,39 @@ def test_bad_reference_files_are_named(tmp_path, synthetic):
     with pytest.raises(td.InputError, match="no metric columns"):
         read_reference(no_metrics)
     with pytest.raises(td.InputError, match="'min_omega_rad_s' is not a column"):
-        calibrate(synthetic, ["tyre.inertia"], metrics=["min_omega_rad_s"], progress=None)
+        calibrate(reference_file, ["tyre.inertia"], metrics=["min_omega_rad_s"], progress=None)
     with pytest.raises(td.InputError, match="did you mean 'tyre.inertia'"):
-        calibrate(synthetic, ["tyre.inertai"], progress=None)
+        calibrate(reference_file, ["tyre.inertai"], progress=None)
     with pytest.raises(td.InputError, match="does not exist"):
         read_reference(tmp_path / "absent.csv")
 
 
-def test_a_fit_that_diverged_writes_no_parameter_file(synthetic, tmp_path, monkeypatch, capsys):
-    import importlib
+def test_a_fit_that_diverged_writes_no_parameter_file(reference_file, tmp_path, monkeypatch,
+                                                     capsys):  # fmt: skip
     import types
-
-    from touchdown.cli import main
-
-    module = importlib.import_module("touchdown.calibrate")  # td.calibrate is the function
 
     diverged = types.SimpleNamespace(
         values={"tyre.inertia": math.nan}, loss=math.nan, iterations=43
     )
-    monkeypatch.setattr(module, "calibrate", lambda *a, **k: diverged)
+    monkeypatch.setattr("touchdown.cli.calibrate", lambda *a, **k: diverged)
     out = tmp_path / "fit.toml"
-    assert main(["calibrate", str(synthetic), "--fit", "tyre.inertia", "--out", str(out)]) == 2
+    argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
+    assert main(argv) == 2
     assert "the fit diverged (loss nan after 43 iterations" in capsys.readouterr().err
     assert not out.exists()
 
 
-def test_ctrl_c_in_a_fit_says_how_to_go_on(synthetic, tmp_path, monkeypatch, capsys):
+def test_ctrl_c_in_a_fit_says_how_to_go_on(reference_file, tmp_path, monkeypatch, capsys):
     """An interrupted fit writes no parameter file and points to its progress lines and --start:
     one line on stderr (after the iterations' lines), status 130."""
-    import importlib
-
-    from touchdown.cli import main
-
-    module = importlib.import_module("touchdown.calibrate")
-
     def interrupted(*args, progress, **kwargs):
         progress("iteration   1  loss 0.5  tyre.inertia = 40  (1.0 s)")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(module, "calibrate", interrupted)
+    monkeypatch.setattr("touchdown.cli.calibrate", interrupted)
     out = tmp_path / "fit.toml"
-    assert main(["calibrate", str(synthetic), "--fit", "tyre.inertia", "--out", str(out)]) == 130
+    argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
+    assert main(argv) == 130
     progress, message = capsys.readouterr().err.splitlines()
     assert progress.startswith("iteration   1")
     assert message.startswith(f"touchdown: interrupted; {out} not written") and "--start" in message
@@ -154,14 +164,12 @@ def test_ctrl_c_in_a_fit_says_how_to_go_on(synthetic, tmp_path, monkeypatch, cap
         ({"start": {"tyre.radius": 0.6}}, r"'tyre.radius' is not a fitted parameter"),
     ],
 )
-def test_fit_options_are_refused_before_any_work(synthetic, options, words):
+def test_fit_options_are_refused_before_any_work(reference_file, options, words):
     with pytest.raises(td.InputError, match=words):
-        calibrate(synthetic, ["tyre.inertia"], progress=None, **options)
+        calibrate(reference_file, ["tyre.inertia"], progress=None, **options)
 
 
 def test_validate_json_has_reference_model_and_errors(capsys):
-    from touchdown.cli import main
-
     argv = ["validate", "--format", "json"]
     assert main([*argv, "--set", "numerics.n_theta=64", "--set", "numerics.n_z=12"]) == 0
     rows = json.loads(capsys.readouterr().out)
@@ -187,9 +195,7 @@ TARGETS = [  # (metric, kind, tolerance) of the calibration issue, on every refe
 
 @pytest.fixture(scope="module")
 def calibrated_table():
-    from touchdown.calibrate import validate
-
-    return validate(preset="b747-400-calibrated", precision="float64")
+    return td.validate(preset="b747-400-calibrated", precision="float64")
 
 
 def _misses(table):
@@ -218,7 +224,6 @@ def test_calibrated_preset_meets_every_target(calibrated_table):
         assert values[0] > values[1] > values[2], metric
 
 
-@pytest.mark.calibrated
 def test_default_preset_is_the_calibrated_one():
     default = td.build_table([{}]).iloc[0]
     assert default["tyre.wheel_model"] == "ring" and default["tyre.prespin_mode"] == "rim_only"

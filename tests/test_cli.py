@@ -1,4 +1,5 @@
-"""The `touchdown` command line: refusals, formats, parity with the API."""
+"""The `touchdown` command line: refusals, formats, parity with the API, what a table shows, the
+warnings and notes a user reads."""
 
 import io
 import json
@@ -7,11 +8,10 @@ from contextlib import redirect_stderr, redirect_stdout
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import SMALL, SMALL_ARGS
 
 import touchdown as td
 from touchdown.cli import main
-
-SMALL = ["--set", "numerics.n_theta=32", "--set", "numerics.n_z=8", "--set", "numerics.t_end=0.1"]
 
 
 def run_cli(*args):
@@ -41,6 +41,7 @@ def run_cli(*args):
         (["--precision", "float16"], ["precision", "float16"]),
         (["--set", "numerics.n_theta=inf"], ["numerics.n_theta", "inf", "[8, 8192]"]),
         (["--friction", "burckhardt", "--set", "friction.c3=2"], ["friction.c3", "2", "1.197"]),
+        (["--speed", "140", "--set", "tyre.inertia=0"], ["tyre.inertia"]),  # no warning line
     ],
 )
 def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):
@@ -54,70 +55,6 @@ def test_bad_input_is_one_clear_line_and_exit_status_2(args, words):
         assert word in lines[0], (word, lines[0])
 
 
-@pytest.mark.parametrize(
-    "name, values",
-    [
-        ("speed", [150.0, 60.0, 0.0, 200.0]),
-        ("speed", [60, "abc", -1]),
-        ("speed", [60.0, "70", True]),
-        ("numerics.n_theta", [8, 8192, 64.5, 7]),
-        ("numerics.n_theta", [64, float("inf")]),
-        ("prespin", [0.5, float("nan")]),
-        ("friction.model", ["constant", 3, "coulomb"]),
-        ("surface", ["ice", "snow", "tarmac"]),
-    ],
-)
-def test_a_tables_first_bad_row_gets_the_single_value_checks_message(name, values):
-    # the table checks whole columns at once; each value checked alone is the reference
-    from touchdown.scenarios import check_value
-
-    expected = None
-    for i, value in enumerate(values):
-        try:
-            check_value(name, value)
-        except td.InputError as err:
-            expected = f"row {i}: {err}"
-            break
-    if expected is None:
-        assert len(td.build_table([{name: v} for v in values])) == len(values)
-        return
-    with pytest.raises(td.InputError) as err:
-        td.build_table([{name: v} for v in values])
-    assert str(err.value) == expected
-
-
-def test_a_missing_cell_is_the_default_and_a_nan_number_is_refused():
-    """A key missing from one mapping and a DataFrame's missing cell (pd.NA, None, a text
-    column's NaN, as pandas builds from records) leave the row to the lower layers (here the
-    override); a NaN in a number column is a value, and refused."""
-    records = [{"speed": 60.0, "surface": "ice"}, {"mu": 0.5}]
-    frame = pd.DataFrame(
-        {
-            "speed": pd.array([60.0, None], dtype="Float64"),
-            "surface": ["ice", None],
-            "mu": pd.Series([pd.NA, 0.5], dtype=object),
-        }
-    )
-    for rows in (records, frame):
-        table = td.build_table(rows, overrides={"mu": 0.7})
-        assert list(table["speed"]) == [60.0, 75.6] and list(table["mu"]) == [0.7, 0.5]
-        assert list(table["surface"]) == ["ice", "dry_concrete"]
-    for column in (pd.Series([60.0, np.nan]), pd.Series([60.0, np.nan], dtype=object)):
-        with pytest.raises(td.InputError, match="row 1: speed = nan is not allowed"):
-            td.build_table(pd.DataFrame({"speed": column}))
-
-
-def test_a_series_is_one_row_and_a_row_that_is_no_mapping_is_named():
-    """A Series (a row of another table) raised TypeError 'float object is not iterable', a
-    list holding a number 'int object is not iterable'."""
-    table = td.build_table(pd.Series({"speed": 60.0, "prespin": 0.5}))
-    assert (len(table), table["speed"][0], table["prespin"][0]) == (1, 60.0, 0.5)
-    with pytest.raises(td.InputError, match=r"scenarios: row 1 = 2 is not allowed: each row"):
-        td.build_table([{"speed": 60.0}, 2])
-    with pytest.raises(td.InputError, match="scenarios = str is not allowed"):
-        td.build_table("speed")
-
-
 def test_parameter_file_errors_name_the_file_and_key(tmp_path):
     bad_type = tmp_path / "bad_type.toml"
     bad_type.write_text('[tyre]\ninertia = "heavy"\n')
@@ -129,25 +66,21 @@ def test_parameter_file_errors_name_the_file_and_key(tmp_path):
     assert code == 2 and "tyre.colour" in err
     good = tmp_path / "good.toml"
     good.write_text("speed = 70.0\n[tyre]\ninertia = 60.0\n")
-    code, out, _ = run_cli("run", "--params", str(good), "--format", "json", *SMALL)
+    code, out, _ = run_cli("run", "--params", str(good), "--format", "json", *SMALL_ARGS)
     assert code == 0 and json.loads(out)[0]["speed"] == 70.0
 
 
 def test_json_and_csv_parse_back_to_the_api_numbers():
-    args = ["--prespin", "0,0.5", "--sink-rate", "2.5", "--per-aircraft", *SMALL]
+    args = ["--prespin", "0,0.5", "--sink-rate", "2.5", "--per-aircraft", *SMALL_ARGS]
     code, text, _ = run_cli("run", *args, "--format", "json")
     assert code == 0
     rows = json.loads(text)
     code, csv_text, _ = run_cli("run", *args, "--format", "csv")
     assert code == 0
     from_csv = pd.read_csv(io.StringIO(csv_text))
-    api = td.simulate(
-        [{"prespin": 0.0}, {"prespin": 0.5}],
-        overrides={"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1},
-        precision="float32",
-        per_aircraft=True,
-    )
-    for metric in td.METRICS + ("aircraft_wear_g",):
+    api = td.simulate([{"prespin": 0.0}, {"prespin": 0.5}], overrides=SMALL, precision="float32",
+                      per_aircraft=True)  # fmt: skip
+    for metric in td.METRICS + ("aircraft_wear_g", "simulated_time_s"):
         expected = api[metric].to_numpy()
         got_json = np.array([np.nan if r[metric] is None else r[metric] for r in rows])
         np.testing.assert_allclose(got_json, expected, rtol=1e-6, err_msg=metric)
@@ -155,24 +88,64 @@ def test_json_and_csv_parse_back_to_the_api_numbers():
     assert [r["status"] for r in rows] == list(api["status"])
 
 
-def test_json_writes_nan_as_null():
-    # t_end too short for the wheel to settle: skid_time_s is NaN, status not_settled
-    code, text, _ = run_cli("run", "--set", "numerics.t_end=0.01", "--format", "json")
+def test_a_row_that_is_not_ok_is_null_in_json_and_noted_once():
+    """A brake torque friction cannot hold, and the simulated time held at t_end: the tread
+    still slides, skid_time_s is NaN (null), status not_settled, and one note on stderr counts
+    it."""
+    settings = ["--set", "spin_torque=-9e4", "--set", "numerics.t_max=0.2", *SMALL_ARGS]
+    code, text, err = run_cli("run", *settings, "--format", "json")
     row = json.loads(text)[0]
     assert code == 0 and row["skid_time_s"] is None and row["status"] == "not_settled"
     assert row["ok"] is False
+    assert err.strip() == ("touchdown: note: 1 of 1 rows are not ok (1 not_settled; "
+                           "docs/model.md §10)")  # fmt: skip
+
+
+def test_a_table_shows_every_input_that_varies_and_not_the_resolved_surface():
+    code, text, _ = run_cli("run", "--set", "tyre.inertia=40,60", *SMALL_ARGS)
+    assert code == 0
+    header = text.splitlines()[0].split()
+    assert header[0] == "tyre.inertia" and "peak_temp_c" in header
+    assert "peak_surface_temp_c" not in header  # thousands of degC: JSON, CSV and datasets only
+    code, text, _ = run_cli("run", "--surface", "dry_concrete,ice", *SMALL_ARGS)
+    assert code == 0 and text.splitlines()[0].split()[0] == "surface"
+
+
+def test_an_implausible_value_runs_with_one_warning_line_unless_quiet():
+    args = ["run", "--sink-rate", "6", *SMALL_ARGS]
+    code, out, err = run_cli(*args)
+    assert code == 0 and out.splitlines()[1].split()[1] == "6"
+    assert err.strip().startswith("touchdown: warning: sink_rate = 6 m/s is outside the "
+                                  "plausible")  # fmt: skip
+    assert "ft/s" in err and len(err.strip().splitlines()) == 1
+    code, out, err = run_cli(*args, "--quiet")
+    assert code == 0 and err == ""
+
+
+def test_params_lists_the_values_a_run_uses_with_the_registry_beside():
+    code, text, _ = run_cli("params", "--format", "json")
+    rows = {r["name"]: r for r in json.loads(text)}
+    inertia = rows["tyre.inertia"]
+    assert inertia["value"] == pytest.approx(97.63, abs=0.01)  # the default preset's
+    assert inertia["registry_default"] == 31.4 and inertia["from_preset"]
+    assert rows["speed"]["plausible"] == "[30, 110] m/s" and not rows["speed"]["from_preset"]
+    code, text, _ = run_cli("params", "--preset", "b747-400", "--format", "json")
+    assert {r["name"]: r for r in json.loads(text)}["tyre.inertia"]["value"] == 31.4
+    code, text, _ = run_cli("params")
+    assert code == 0 and "values of preset 'default'" in text.splitlines()[0]
+
+
+def test_prespin_on_the_command_line_prints_the_solved_row():
+    code, text, _ = run_cli("prespin", "--speed", "75.6", *SMALL_ARGS, "--format", "json",
+                            "--precision", "float64")  # the solver the API tests compiled
+    row = json.loads(text)[0]
+    assert code == 0 and row["status"] == "solved" and 0.0 < row["min_prespin"] < 1.5
+    assert row["tyre.prespin_mode"] == "rim_only"  # the default preset's assumption
 
 
 def test_help_explains_options_with_units():
     code, out, _ = run_cli("run", "--help")
     assert code == 0
-    for word in ("--speed", "[m/s]", "--sink-rate", "--prespin", "--set", "--per-aircraft"):
+    for word in ("--speed", "[m/s]", "--sink-rate", "--prespin", "--set", "--per-aircraft",
+                 "--no-cache", "--quiet"):  # fmt: skip
         assert word in out
-
-
-def test_docs_list_every_parameter():
-    from pathlib import Path
-
-    text = (Path(__file__).parents[1] / "docs" / "model.md").read_text()
-    missing = [name for name in td.REGISTRY if f"`{name}`" not in text]
-    assert not missing

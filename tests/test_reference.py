@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import PHYSICAL
 
 import touchdown as td
 
@@ -21,12 +22,22 @@ ROWS = [
     {"prespin": 0.2, "thermal.partition": "effusivity", "speed": 60.0, "spin_torque": 500.0},
     {"prespin": 1.2, "tyre.radius_model": "rigid", "mu": 0.8},
 ]
+#: the reference's Python loop takes a second per 0.1 s simulated: a short horizon, held (the
+#: reference runs one horizon), on the physical preset's rigid wheel, which it covers
+NUMERICS = {"numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.12,
+            "numerics.t_max": 0.12}  # fmt: skip
+#: the first row in the fast tier, every row in the full suite
+CASES = [pytest.param(r, marks=() if i == 0 else pytest.mark.slow) for i, r in enumerate(ROWS)]
 
 
-@pytest.mark.parametrize("row", ROWS, ids=lambda r: ",".join(f"{k}={v}" for k, v in r.items()))
-def test_package_agrees_with_the_numpy_reference(row, small):
-    model = td.simulate([row], overrides=small, precision="float64").iloc[0]
-    resolved = td.build_table([row], overrides=small).iloc[0].to_dict()
+def _ids(row):
+    return ",".join(f"{k}={v}" for k, v in row.items())
+
+
+@pytest.mark.parametrize("row", CASES, ids=_ids)
+def test_package_agrees_with_the_numpy_reference(row):
+    model = td.simulate([row], preset=PHYSICAL, overrides=NUMERICS, precision="float64").iloc[0]
+    resolved = td.build_table([row], preset=PHYSICAL, overrides=NUMERICS).iloc[0].to_dict()
     ref = reference(resolved)
     assert model["status"] == ref["status"]
     assert bool(model["bounced"]) == ref["bounced"]
@@ -40,12 +51,13 @@ def test_package_agrees_with_the_numpy_reference(row, small):
         np.testing.assert_allclose(model[metric], expected, rtol=1e-9, atol=1e-9, err_msg=metric)
 
 
-@pytest.mark.parametrize("row", ROWS, ids=lambda r: ",".join(f"{k}={v}" for k, v in r.items()))
-def test_float32_package_agrees_with_the_float32_reference(row, small):
+@pytest.mark.slow
+@pytest.mark.parametrize("row", ROWS, ids=_ids)
+def test_float32_package_agrees_with_the_float32_reference(row):
     """The benchmark's like-for-like float32 comparison runs the same physics: every metric agrees
     to float32 round-off."""
-    model = td.simulate([row], overrides=small, precision="float32").iloc[0]
-    resolved = td.build_table([row], overrides=small).iloc[0].to_dict()
+    model = td.simulate([row], preset=PHYSICAL, overrides=NUMERICS, precision="float32").iloc[0]
+    resolved = td.build_table([row], preset=PHYSICAL, overrides=NUMERICS).iloc[0].to_dict()
     ref = reference(resolved, precision="float32")
     # no silent promotion on the reference's side either (a float64 window would pass the tolerance)
     assert all(ref[m].dtype == np.float32 for m in ("peak_temp_c", "wear_g", "smooth_peak_temp_c"))

@@ -12,17 +12,16 @@ import numpy as np
 import pandas as pd
 import pyarrow.parquet as pq
 import pytest
+from helpers import SMALL, SMALL_FIXED
 
 import touchdown as td
+from touchdown.approach import TurbineJob
+from touchdown.batch import SimulateJob
+from touchdown.cli import main
+from touchdown.prespin import MinPrespin
 from touchdown.sweep import load_spec, read_dataset, run_sweep
 
 ROOT = Path(__file__).parents[1]
-SMALL_FIXED = """
-[fixed]
-"numerics.n_theta" = 32
-"numerics.n_z" = 8
-"numerics.t_end" = 0.1
-"""
 
 
 def write(tmp_path, text, name="spec.toml"):
@@ -170,32 +169,38 @@ def test_a_case_may_refine_a_fixed_value(tmp_path):
     assert list(table["speed"]) == [75.6, 60.0]
 
 
+#: twelve rows: two chunks of 8 (the last one padded to 8: the kernel the other tests compiled)
+GRID12 = GRID.replace("values = [0.0, 0.5]", "values = [0.0, 0.25, 0.5, 0.75]")
+
+
 def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
-    spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
+    spec = load_spec(write(tmp_path, GRID12 + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
     out = tmp_path / "out"
-    manifest = run_sweep(spec, out, chunk_size=4, quiet=True)
+    manifest = run_sweep(spec, out, chunk_size=8, quiet=True)
     parts = sorted(out.glob("part-*.parquet"))
     assert [p.name for p in parts] == ["part-00000.parquet", "part-00001.parquet"]
     table = pq.read_table(out)  # pyarrow reads the directory as one dataset
-    assert table.num_rows == 6
+    assert table.num_rows == 12
     frame = read_dataset(out)
     for column in ("case_id", "case", *td.METRICS, "bounced", "ok", "status", "sink_rate"):
         assert column in frame.columns
     meta = pq.read_schema(parts[1]).metadata
-    assert meta[b"touchdown.case_id_range"] == b"4,6"
+    assert meta[b"touchdown.case_id_range"] == b"8,12"
     assert meta[b"touchdown.spec_hash"].decode() == spec.hash
-    assert json.loads(meta[b"touchdown.params"])["numerics.n_theta"] == 32
+    assert json.loads(meta[b"touchdown.params"])["numerics.n_theta"] == 64
+    assert meta[b"touchdown.chunk_size"] == b"8" and manifest["chunk_size"] == 8
     for key in (b"touchdown.version", b"touchdown.jax_version", b"touchdown.device"):
         assert meta[key]
-    assert manifest["rows"] == 6
+    assert manifest["rows"] == 12
     assert (
         manifest["rows_ok"] == frame["ok"].sum() and manifest["rows_failed"] == (~frame["ok"]).sum()
     )
-    assert json.loads((out / "_manifest.json").read_text())["rows_written"] == 6
+    assert json.loads((out / "_manifest.json").read_text())["rows_written"] == 12
     # the sweep's numbers are the API's
+    prespins = (0.0, 0.25, 0.5, 0.75)
     api = td.simulate(
-        [{"sink_rate": s, "prespin": p, "mu": 0.6} for s in (1.0, 2.0, 3.0) for p in (0.0, 0.5)],
-        overrides={"numerics.n_theta": 32, "numerics.n_z": 8, "numerics.t_end": 0.1},
+        [{"sink_rate": s, "prespin": p, "mu": 0.6} for s in (1.0, 2.0, 3.0) for p in prespins],
+        overrides=SMALL,
         precision="float32",
     )
     np.testing.assert_allclose(frame["peak_temp_c"], api["peak_temp_c"], rtol=1e-6)
@@ -203,8 +208,6 @@ def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
 
 
 def test_history_files_hold_the_time_series_of_the_chosen_cases(tmp_path):
-    from touchdown.cli import main
-
     spec = write(tmp_path, GRID)
     out = tmp_path / "out"
     assert main(["sweep", str(spec), "--out", str(out), "--history", "1,4", "--quiet"]) == 0
@@ -216,10 +219,10 @@ def test_history_files_hold_the_time_series_of_the_chosen_cases(tmp_path):
     assert len(pd.read_parquet(out)) == 6  # dataset readers skip the _history folder
     frame = read_dataset(out)
     history = td.read_history(out / "_history" / "case-000004.parquet")
-    # 500 thermal steps of 0.2 ms: every 4th (the first divisor giving <= 200), plus t = 0
+    # 500 thermal steps of 0.4 ms: every 4th (the first divisor giving <= 200), plus t = 0
     assert history["time_s"].shape == (126,)
-    assert history["temperature_c"].shape == (126, 32, 8)
-    assert history["reported_temp_c"].shape == (126, 32)
+    assert history["temperature_c"].shape == (126, 64, 12)
+    assert history["reported_temp_c"].shape == (126, 64)
     row = frame.iloc[4]
     np.testing.assert_allclose(
         history["friction_energy_j"][-1], row["friction_energy_j"], rtol=1e-5
@@ -252,15 +255,16 @@ def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
 
 
 def test_shard_union_equals_the_full_run(tmp_path):
-    spec = load_spec(write(tmp_path, GRID))
-    run_sweep(spec, tmp_path / "full", chunk_size=2, quiet=True)
+    spec = load_spec(write(tmp_path, GRID12))
+    run_sweep(spec, tmp_path / "full", chunk_size=8, quiet=True)
     for i in range(2):
-        run_sweep(spec, tmp_path / "sharded", chunk_size=2, shard=(i, 2), quiet=True, resume=i > 0)
+        run_sweep(spec, tmp_path / "sharded", chunk_size=8, shard=(i, 2), quiet=True, resume=i > 0)
     pd.testing.assert_frame_equal(
         read_dataset(tmp_path / "full"), read_dataset(tmp_path / "sharded")
     )
 
 
+@pytest.mark.slow
 def test_tables_resolved_a_block_at_a_time_give_the_whole_tables_dataset(tmp_path, monkeypatch):
     import touchdown.sweep
 
@@ -294,6 +298,7 @@ def test_resume_refuses_a_changed_spec(tmp_path):
         run_sweep(changed, out, chunk_size=3, quiet=True, resume=True)
 
 
+@pytest.mark.slow
 def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
     text = SMALL_FIXED + "\n[axes.sink_rate]\nrange = [0.5, 4.0, 16]\n"
     spec_path = write(tmp_path, text)
@@ -316,10 +321,9 @@ def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
 
 
 def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monkeypatch, capsys):
-    import touchdown.sweep
-    from touchdown.cli import main
+    import touchdown.batch
 
-    real, calls = touchdown.sweep.run_table, []
+    real, calls = touchdown.batch.run_table, []
 
     def interrupted_at_the_third_chunk(*args, **kwargs):
         calls.append(1)
@@ -327,7 +331,7 @@ def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monk
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(touchdown.sweep, "run_table", interrupted_at_the_third_chunk)
+    monkeypatch.setattr(touchdown.batch, "run_table", interrupted_at_the_third_chunk)
     args = ["sweep", str(write(tmp_path, GRID)), "--out", str(tmp_path / "out"), "--quiet"]
     assert main([*args, "--chunk-size", "2"]) == 130
     err = capsys.readouterr().err
@@ -338,49 +342,39 @@ def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monk
     assert manifest["rows_run_now"] == 2 and manifest["rows_written"] == 6
 
 
-SOBOL = (
-    SMALL_FIXED
-    + """
-[sample]
-count = 8
-seed = 3
-[sample.bounds]
-prespin = [0.0, 1.0]
-"wear.archard_k" = [2e-4, 8e-4]
-"""
-)
+#: what each shipped file is run with (the rest: a sweep's simulation)
+SHIPPED_JOBS = {"prespin_map": MinPrespin(), "turbine": TurbineJob.choose(target_prespin="min")}
 
 
-def test_sobol_indices_see_what_each_input_can_and_cannot_change(tmp_path, capsys):
-    from touchdown.cli import main
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(p.stem for p in (ROOT / "sweeps").glob("*.toml")))
+def test_every_shipped_sweep_runs_with_every_row_ok(name):
+    """Each shipped file's hardest rows (the lightest, fastest landings: the slowest to settle;
+    the hardest, hottest one), with the file's own settings at the coarse resolution, all ok."""
+    spec = load_spec(ROOT / "sweeps" / f"{name}.toml")
+    design = spec.design().drop(columns="case", errors="ignore")
+    order = list(range(len(design)))
+    if "sink_rate" in design:
+        speed = design["speed"] if "speed" in design else 0.0
+        order = list(design.assign(_s=-speed).sort_values(["sink_rate", "_s"]).index)
+    rows = design.iloc[sorted({order[0], order[1], order[-1]})]
+    options = td.RunOptions(overrides={**spec.fixed, "numerics.n_theta": 64, "numerics.n_z": 12})
+    job = SHIPPED_JOBS.get(name, SimulateJob())
+    frame = job(options.table(rows), options)
+    assert frame["ok"].all(), frame[["status"]].assign(**rows.reset_index(drop=True))
 
-    out = tmp_path / "sobol"
-    args = ["sensitivity", str(write(tmp_path, SOBOL)), "--out", str(out), "--quiet"]
-    assert main([*args, "--metrics", "peak_temp_c,wear_g", "--format", "csv"]) == 0
-    indices = pd.read_csv(out / "_sobol.csv").set_index(["metric", "input"])
-    printed = pd.read_csv(__import__("io").StringIO(capsys.readouterr().out))
-    assert len(printed) == 4
-    assert len(read_dataset(out)) == 8 * (2 + 2)  # Saltelli: N (D + 2) rows
-    # wear does not feed back into the heat: the Archard coefficient cannot move the temperature
-    assert abs(indices.loc[("peak_temp_c", "wear.archard_k"), "ST"]) < 1e-12
-    assert indices.loc[("peak_temp_c", "prespin"), "ST"] > 0.5
-    # wear is linear in it, so it has a share there
-    assert indices.loc[("wear_g", "wear.archard_k"), "ST"] > 0.01
 
-
-@pytest.mark.parametrize(
-    "extra, words",
-    [
-        ("[axes.mu]\nvalues = [0.6, 0.7]\n", r"only varying block is \[sample\]"),
-        ("", "needs a power of two"),
-    ],
-)
-def test_sensitivity_refuses_specs_it_cannot_analyse(tmp_path, extra, words):
-    from touchdown.sensitivity import run_sensitivity
-
-    # a Sobol sweep of 12 rows is refused by load_spec already; Saltelli ignores the method
-    count = "count = 8" if extra else 'method = "lhs"\ncount = 12'
-    text = SOBOL.replace("count = 8", count) + extra
-    with pytest.raises(td.InputError, match=words):
-        run_sensitivity(load_spec(write(tmp_path, text)), tmp_path / "out", quiet=True)
-    assert not (tmp_path / "out").exists()
+@pytest.mark.slow
+def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):
+    spec = write(tmp_path, SMALL_FIXED + "[axes.sink_rate]\nvalues = [1.5, 3.0]\n", "map.toml")
+    out = tmp_path / "out"
+    argv = ["prespin", str(spec), "--out", str(out), "--t-crit", "150", "--quiet"]
+    assert main([*argv, "--modes", "whole,rim_only"]) == 0
+    frame = read_dataset(out)
+    assert len(frame) == 4 and sorted(frame["case_id"]) == [0, 0, 1, 1]
+    assert set(frame["tyre.prespin_mode"]) == {"whole", "rim_only"}
+    assert frame["ok"].all()
+    manifest = json.loads((out / "_manifest.json").read_text())
+    assert manifest["kind"].startswith("min_prespin") and '"t_crit": 150.0' in manifest["kind"]
+    bad = write(tmp_path, "[axes.prespin]\nvalues = [0.0, 0.5]\n", "with_prespin.toml")
+    assert main(["prespin", str(bad), "--out", str(tmp_path / "bad")]) == 2

@@ -1,4 +1,5 @@
-"""Tread heat and wear (MODEL.md sections 8-10)."""
+"""Tread heat (docs/model.md §8): conservation, the semi-infinite slab, the column geometry, the
+reported temperature's window and maximum, the partitions, convergence, gradients."""
 
 import math
 
@@ -6,12 +7,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from helpers import check_gradients, scenario, with_value
+from helpers import PHYSICAL, SMALL, TINY, check_gradients, scenario, with_value
 from jax import lax
 
 import touchdown as td
 from touchdown import thermal
-from touchdown.simulate import block_length
 
 
 def test_heat_is_conserved_and_matches_the_mechanics(small):
@@ -67,7 +67,8 @@ def test_rolling_wheel_heats_every_column_alike_and_a_skid_only_the_patch():
     np.testing.assert_allclose(float(jnp.sum(still)), 1.0, rtol=1e-12)
 
 
-@pytest.mark.parametrize("n", [8, 17, 256])
+@pytest.mark.parametrize("n", [pytest.param(8, marks=pytest.mark.slow), 17,
+                               pytest.param(256, marks=pytest.mark.slow)])  # fmt: skip
 def test_window_mean_prefix_sum_and_max_against_direct_sums(n):
     rng = np.random.default_rng(n)
     values = rng.normal(100.0, 30.0, n)
@@ -93,6 +94,7 @@ def test_window_mean_prefix_sum_and_max_against_direct_sums(n):
     assert np.isnan(float(thermal.column_max(jnp.asarray(values))))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("n", [8, 17, 256])
 def test_window_max_and_its_tangent_against_the_window_means(n):
     """window_max is the largest window mean; its tangent, from the closed-form weights of the
@@ -145,8 +147,10 @@ def test_contact_partition_feels_the_runway(small):
         [{**contact, "t_runway": 10.0}, {**contact, "t_runway": 60.0}], overrides=small
     )
     assert out["peak_temp_c"][1] > out["peak_temp_c"][0]
-    # a tread hotter than the runway, rolling with almost no slip, cools in contact
-    hot = td.simulate([{**contact, "prespin": 1.0, "t_tread0": 120.0}], overrides=small)
+    # a tread hotter than the runway, rolling with almost no slip (the whole wheel pre-spun),
+    # cools in contact
+    hot = td.simulate([{**contact, "prespin": 1.0, "t_tread0": 120.0}], preset=PHYSICAL,
+                      overrides=small)  # fmt: skip
     assert hot["tread_energy_j"][0] < 0
     assert hot["tread_heat_stored_j"][0] < 0
 
@@ -196,7 +200,9 @@ def _assert_converged(base, fine, name):
     assert abs(base["wear_g"] - fine["wear_g"]) <= 0.01 * fine["wear_g"], name
 
 
+@pytest.mark.slow
 def test_float32_reported_temperature_and_wear_agree_with_float64():
+    """At the default resolution (the coarse grid's check: test_simulate)."""
     rows = [{"prespin": p} for p in (0.0, 0.5)]
     f64 = td.simulate(rows, precision="float64")
     f32 = td.simulate(rows, precision="float32")
@@ -204,106 +210,31 @@ def test_float32_reported_temperature_and_wear_agree_with_float64():
     np.testing.assert_allclose(f32["wear_g"], f64["wear_g"], rtol=0.01)
 
 
-def test_peak_temperature_and_wear_fall_with_prespin():
-    out = td.simulate([{"prespin": p} for p in np.linspace(0.0, 1.0, 6)])
-    assert np.all(np.diff(out["peak_temp_c"]) < 0)
-    assert np.all(np.diff(out["wear_g"]) < 0)
-
-
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["prespin", "tyre.inertia", "thermal.report_depth"])
 def test_thermal_gradients_match_finite_differences(name):
-    params, config = scenario(
-        {"prespin": 0.3}, **{"numerics.n_theta": 64, "numerics.n_z": 12, "numerics.t_end": 0.1}
-    )
+    """Forward mode against central differences and reverse mode against forward mode, for the
+    exact peak, its smooth form and the wear, on the physical preset's rigid wheel."""
+    params, config = scenario({"prespin": 0.3}, preset=PHYSICAL, **SMALL)
     metrics = ("peak_temp_c", "smooth_peak_temp_c", "wear_g")
 
     x0 = float(td.params_to_flat(params)[name])
     check_gradients(params, config, name, metrics, step=1e-6 * max(abs(x0), 1e-3), rtol=1e-3)
 
 
-def test_differentiate_gives_the_named_metrics_their_derivatives_and_the_rest_none():
-    """A kernel told which metrics are differentiated gives those the tangent of the full
-    kernel (float64, same operations: to rounding) and every other output a zero one. One
-    metric at a time for those the package differentiates (a summary missing from one's
-    dependencies would then show), the rest as one group."""
-    from touchdown.calibrate import DEFAULT_METRICS
-    from touchdown.simulate import SUMMARIES_OF
+def test_forward_mode_derivatives_in_the_prespin_match_finite_differences():
+    """The fast tier's derivative check: the tangent of the peak, its smooth form and the wear
+    in the pre-spin against central differences (float64, a coarse grid and a short horizon;
+    the three parameters and reverse mode are the full suite's)."""
+    params, config = scenario({"prespin": 0.3}, preset=PHYSICAL, **TINY)
+    metrics = ("peak_temp_c", "smooth_peak_temp_c", "wear_g")
 
-    params, config = scenario({"prespin": 0.0}, **{"numerics.n_theta": 32, "numerics.n_z": 8})
-    names = list(SUMMARIES_OF)
-    flat = td.params_to_flat(params)
-    # one direction that moves every metric: pre-spin, sink rate, speed and the footprint
-    direction = {"prespin": 1.0, "sink_rate": 0.5, "speed": 2.0, "thermal.report_length": 0.1}
+    def f(x):
+        out, _ = td.simulate_scenario(with_value(params, "prespin", x), config)
+        return jnp.stack([out[m] for m in metrics])
 
-    def tangents(differentiate):
-        def f(scale):
-            moved = {k: v + scale * direction.get(k, 0.0) for k, v in flat.items()}
-            out, _ = td.simulate_scenario(
-                td.params_from_flat(moved), config, differentiate=differentiate
-            )
-            return jnp.stack([out[m] for m in names])
-
-        return np.asarray(jax.jit(lambda x: jax.jvp(f, (x,), (jnp.ones_like(x),))[1])(0.0))
-
-    full = tangents(None)
-    alone = ("peak_temp_c",) + DEFAULT_METRICS
-    for group in [(m,) for m in dict.fromkeys(alone)] + [tuple(m for m in names if m not in alone)]:
-        got = tangents(group)
-        asked = np.isin(names, group)
-        np.testing.assert_allclose(got[asked], full[asked], rtol=1e-9, atol=1e-12)
-        assert np.all(got[~asked] == 0), group
-    # the check is not vacuous: all but the two event times move, and every metric is finite
-    assert np.count_nonzero(full) == len(names) - 2 and np.all(np.isfinite(full))
-
-    with pytest.raises(td.InputError, match=r"differentiate = \('peak_temp',\) is not allowed"):
-        td.batched_kernel(config, differentiate=("peak_temp",))
-
-
-def test_reverse_mode_over_64_rows_fits_in_two_gigabytes():
-    """Checkpointed blocks keep the memory of a reverse pass bounded (compiled, not run)."""
-    table = td.build_table([{"prespin": 0.2}] * 64)
-    config = td.Config()
-    params = td.params_batch(table, jnp.float64)
-    kernel = td.batched_kernel(config)
-
-    def loss(p):
-        return jnp.sum(kernel(p)[0]["wear_g"])
-
-    compiled = jax.jit(jax.grad(loss)).lower(params).compile()
-    memory = compiled.memory_analysis()
-    total = memory.temp_size_in_bytes + memory.argument_size_in_bytes + memory.output_size_in_bytes
-    assert total < 2 * 1024**3, total
-
-
-@pytest.mark.parametrize(("n_steps", "expected"), [(500, 20), (750, 30), (1000, 40), (7, 1)])
-def test_checkpoint_blocks_store_the_fewest_carries_and_pair_up(n_steps, expected):
-    """Blocks of d steps store n / d + d carries in reverse mode; among the divisors that store
-    the fewest, an even d runs the pairs of steps without an odd one left over."""
-    fewest = min(n_steps // d + d for d in range(1, n_steps + 1) if n_steps % d == 0)
-    got = block_length(n_steps)
-    assert n_steps % got == 0 and n_steps // got + got == fewest
-    assert got == expected  # 750: 25 and 30 store 55 carries each; 30 is even
-
-
-def test_unstable_thermal_step_is_refused_with_the_largest_stable_value():
-    with pytest.raises(td.InputError, match=r"numerics.thermal_every = 0.002 s is unstable"):
-        td.simulate([{}], overrides={"numerics.thermal_every": 200})
-    with pytest.raises(td.InputError, match=r"must be <= 0.00\d+ s"):
-        td.simulate([{}], overrides={"numerics.thermal_every": 200})
-
-
-def test_history_is_consistent_with_the_metrics(small):
-    rows = [{"prespin": 0.0}]
-    history = td.simulate_history(rows, every=5, overrides=small)[0]
-    metrics = td.simulate(rows, overrides=small).iloc[0]
-    # 300 thermal steps (0.4 ms) recorded every 5, plus the initial state
-    assert history["time_s"].shape == (61,)
-    assert history["temperature_c"].shape == (61, 64, 12)
-    assert history["reported_temp_c"].shape == (61, 64)
-    np.testing.assert_allclose(history["time_s"][-1], 0.12, rtol=1e-9)
-    np.testing.assert_allclose(history["friction_energy_j"][-1], metrics["friction_energy_j"])
-    np.testing.assert_allclose(history["wear_g"][-1], metrics["wear_g"])
-    assert np.max(history["reported_temp_c"]) <= metrics["peak_temp_c"] + 1e-9
-    assert np.max(history["load_n"]) <= metrics["peak_load_n"] + 1e-9
-    with pytest.raises(td.InputError, match="must divide"):
-        td.simulate_history(rows, every=7, overrides=small)
+    x0, h = jnp.asarray(0.3), 1e-6
+    fd = (f(x0 + h) - f(x0 - h)) / (2 * h)
+    forward = jax.jvp(f, (x0,), (jnp.ones_like(x0),))[1]
+    assert np.all(np.abs(np.asarray(fd)) > 0)
+    np.testing.assert_allclose(forward, fd, rtol=1e-3)

@@ -11,6 +11,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from touchdown.status import Status
+
 
 def first_crossing(grid, scanned, scanned_aux):
     """The bracket of the first safe grid point of each row.
@@ -104,10 +106,6 @@ def bracketed_newton(
     return b, g_b, aux_b, iterations, done
 
 
-#: status codes of :func:`search` (the pre-spin and sizing solvers name them)
-SOLVED, SAFE_AT_START, UNREACHABLE, NOT_CONVERGED = range(4)
-
-
 def search(g_and_slope, grid, scanned, tolerance, max_iter, scanned_aux=None):
     """The whole search: the first crossing of the scan, then the bracket closed by Newton.
 
@@ -117,9 +115,9 @@ def search(g_and_slope, grid, scanned, tolerance, max_iter, scanned_aux=None):
 
     Returns:
         (x, g at x, iterations, status), each (rows,), and aux at x when ``scanned_aux`` is
-        given: x is the grid's first point where that is already safe (SAFE_AT_START), its last
-        where none is (UNREACHABLE), else the safe end of the closed bracket (SOLVED, or
-        NOT_CONVERGED when ``max_iter`` ran out).
+        given: x is the grid's first point where that is already safe (status SAFE_AT_ZERO),
+        its last where none is (UNREACHABLE), else the safe end of the closed bracket (SOLVED,
+        or NOT_CONVERGED when ``max_iter`` ran out): codes of :class:`touchdown.status.Status`.
     """
     with_aux = scanned_aux is not None
     if not with_aux:
@@ -139,10 +137,11 @@ def search(g_and_slope, grid, scanned, tolerance, max_iter, scanned_aux=None):
     x = jnp.where(safe_at_start, grid[0], jnp.where(any_safe, b, grid[-1]))
     g = jnp.where(safe_at_start, scanned[:, 0], jnp.where(any_safe, g_b, scanned[:, -1]))
     aux = jnp.where(any_safe, aux_b, scanned_aux[:, -1])  # b is grid[0] where that is safe
+    solved, unconverged = int(Status.SOLVED), int(Status.NOT_CONVERGED)
     status = jnp.where(
         safe_at_start,
-        SAFE_AT_START,
-        jnp.where(any_safe, jnp.where(done, SOLVED, NOT_CONVERGED), UNREACHABLE),
+        int(Status.SAFE_AT_ZERO),
+        jnp.where(any_safe, jnp.where(done, solved, unconverged), int(Status.UNREACHABLE)),
     )
     result = (x, g, iterations, status.astype(jnp.int32))
     return (*result, aux) if with_aux else result

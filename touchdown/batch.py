@@ -1,17 +1,17 @@
 """Batches of scenarios: one jitted, vmapped kernel per static configuration, run in chunks.
 
 :func:`simulate` is the public entry: it resolves and validates the design table
-(:mod:`touchdown.scenarios`), refuses thermally unstable rows, runs every group of rows that shares
-a static :class:`~touchdown.params.Config` through :func:`batched_kernel` in fixed-size chunks
-(padded, so a second batch of the same size does not recompile) and returns a DataFrame.
+(:mod:`touchdown.scenarios`), refuses rows past a stability limit (:mod:`touchdown.stability`),
+runs every group of rows that shares a static :class:`~touchdown.params.Config` through
+:func:`batched_kernel` in fixed-size chunks (padded, so a second batch of the same size does not
+recompile) and returns a DataFrame.
 """
 
 from __future__ import annotations
 
 import functools
-import os
-from collections.abc import Mapping
-from pathlib import Path
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from typing import Any
 
 import jax
@@ -19,149 +19,19 @@ import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
-from touchdown.params import (
-    INPUT_NAMES,
-    STATIC_NAMES,
-    TRACED_NAMES,
-    Config,
-    Params,
-    config_from_flat,
-    params_from_flat,
+from touchdown.errors import InputError
+from touchdown.options import RunOptions, run_options
+from touchdown.params import INPUT_NAMES, Config, Params
+from touchdown.runtime import cpu_sub_batch, local_devices, row_sharding
+from touchdown.scenarios import (
+    config_of,
+    stability_error,
+    static_groups,
+    table_params,
+    unstable_rows,
 )
-from touchdown.scenarios import InputError, build_table, stability_error, unstable_rows
-from touchdown.simulate import (
-    EXTRA_METRICS,
-    METRICS,
-    STATUS_NAMES,
-    UNSTABLE,
-    held_summaries,
-    simulate_scenario,
-)
-
-#: how many times a batched kernel has been traced (a test guards against recompiles)
-TRACE_COUNT = {"n": 0}
-
-PRECISIONS = ("float32", "float64")
-
-
-def resolve_dtype(precision: str | None):
-    """The float dtype for ``precision``; None picks float64 when x64 is enabled, else float32.
-
-    The library never enables x64 itself: float64 needs ``jax.config.update("jax_enable_x64",
-    True)`` first (the CLI does this for ``--precision float64``).
-    """
-    x64 = jax.config.jax_enable_x64
-    if precision is None:
-        return jnp.float64 if x64 else jnp.float32
-    if precision not in PRECISIONS:
-        raise InputError(
-            f"precision = {precision!r} is not allowed: must be one of float32, float64"
-        )
-    if precision == "float64" and not x64:
-        raise InputError(
-            "precision = 'float64' needs 64-bit JAX: call "
-            "jax.config.update('jax_enable_x64', True) before simulating"
-        )
-    return jnp.dtype(precision)
-
-
-#: tread-field bytes of one device's sub-batch on a CPU whose core's L2 cache holds four of them
-#: (the field, its update and a jvp's two): they stay there (a Xeon with 2 MiB of L2)
-CPU_FIELD_BYTES_IN_L2 = 2**19
-#: ... and on one whose L2 holds fewer: the fields live in L3 anyway, and larger sub-batches spread
-#: each step's fixed costs over more rows (an AMD EPYC with 512 KiB of L2; benchmarks/README.md)
-CPU_FIELD_BYTES_IN_L3 = 2**20
-
-
-@functools.cache  # sysfs is read once per process
-def cpu_field_bytes(cache_dir: str | Path = "/sys/devices/system/cpu/cpu0/cache") -> int:
-    """Tread-field bytes per CPU sub-batch for this machine, by its L2 cache as Linux reports it:
-    :data:`CPU_FIELD_BYTES_IN_L2` where the L2 holds four such fields or where the size is not
-    reported, else :data:`CPU_FIELD_BYTES_IN_L3`."""
-    l2 = _l2_bytes(Path(cache_dir))
-    if l2 is None or l2 >= 4 * CPU_FIELD_BYTES_IN_L2:
-        return CPU_FIELD_BYTES_IN_L2
-    return CPU_FIELD_BYTES_IN_L3
-
-
-def _l2_bytes(cache_dir: Path) -> int | None:
-    """One core's level-2 data cache [bytes] from sysfs (``index*/level``, ``type``, ``size`` as
-    "2048K"), or None where it is not there."""
-    for index in sorted(cache_dir.glob("index*")):
-        try:
-            if (index / "level").read_text().strip() != "2":
-                continue
-            if (index / "type").read_text().strip() == "Instruction":
-                continue
-            size = (index / "size").read_text().strip().upper()
-        except OSError:
-            continue
-        digits, unit = (size[:-1], size[-1]) if size[-1:] in "KMG" else (size, "")
-        if digits.isdigit():
-            return int(digits) * {"K": 2**10, "M": 2**20, "G": 2**30, "": 1}[unit]
-    return None
-
-
-def cpu_sub_batch(config: Config, dtype, field_bytes: int | None = None) -> int:
-    """Rows per sub-batch on a CPU device: the power of two, from 8 to 64, whose tread fields
-    fill ``field_bytes`` (None: :func:`cpu_field_bytes`; with 512 KiB, 32 rows of the default
-    256 x 16 grid in float32 and 16 in float64; with 1 MiB, 64 and 32). The cap keeps grids whose
-    field costs nothing from taking thousands of rows, and the mechanical sub-step loop well
-    inside :data:`SMALL_LOOP_BYTES`."""
-    row_bytes = config.n_theta * config.n_z * jnp.dtype(dtype).itemsize
-    rows = max((field_bytes or cpu_field_bytes()) // row_bytes, 1)
-    return min(max(1 << (rows.bit_length() - 1), 8), 64)
-
-
-#: XLA:CPU compiles a while loop whose buffers total fewer bytes than this into one kernel,
-#: instead of dispatching each of its operations on every iteration (XLA's default is 1 KiB).
-#: 1 MiB takes in the mechanical sub-steps of sub-batches up to 64 rows, primal and jvp; the loops
-#: over the tread field are larger and hold a matmul kernel, which keeps them out
-#: (benchmarks/README.md)
-SMALL_LOOP_BYTES = 2**20
-_SMALL_LOOP_OPTION = "xla_cpu_small_while_loop_byte_threshold"
-
-
-def compile_small_loops_whole(environ=os.environ) -> bool:
-    """Before JAX starts: raise XLA:CPU's small-loop size to :data:`SMALL_LOOP_BYTES` (through
-    ``XLA_FLAGS``, which JAX reads once, when it starts). Returns whether it changed anything.
-
-    A ``XLA_FLAGS`` that already sets ``--xla_backend_extra_options`` is left as it is: the user's
-    options stand (``...=xla_cpu_small_while_loop_byte_threshold=1024`` restores XLA's default).
-    The command line calls this; in Python call it before the first computation. It changes how
-    the loops are compiled, not what they compute (results agree to rounding).
-    """
-    flags = environ.get("XLA_FLAGS", "")
-    if "xla_backend_extra_options" in flags:
-        return False
-    option = f"--xla_backend_extra_options={_SMALL_LOOP_OPTION}={SMALL_LOOP_BYTES}"
-    environ["XLA_FLAGS"] = f"{flags} {option}".strip()
-    return True
-
-
-def local_devices(count: int | None = None) -> list:
-    """The first ``count`` local devices of JAX's default backend (None: all of them).
-
-    On a CPU, JAX shows one device unless told otherwise before it starts: the command line does
-    this (``--devices``, default one per core); in Python call
-    ``jax.config.update("jax_num_cpu_devices", N)`` right after ``import jax``.
-    """
-    devices = jax.local_devices()
-    if count is None:
-        return devices
-    if isinstance(count, bool) or not isinstance(count, int) or not 1 <= count <= len(devices):
-        raise InputError(
-            f"devices = {count!r} is not allowed: must be an integer in [1, {len(devices)}] "
-            f"(the local {devices[0].platform} devices; on a CPU set jax_num_cpu_devices before "
-            "JAX starts for more)"
-        )
-    return devices[:count]
-
-
-def _row_sharding(devices: list):
-    """Split the leading (row) axis of every leaf evenly over ``devices``."""
-    mesh = jax.sharding.Mesh(np.asarray(devices), ("rows",))
-    return jax.sharding.NamedSharding(mesh, jax.sharding.PartitionSpec("rows"))
+from touchdown.simulate import EXTRA_METRICS, METRICS, held_summaries, simulate_scenario
+from touchdown.status import Status, good, labels
 
 
 def batched_kernel(
@@ -177,8 +47,8 @@ def batched_kernel(
     The rows are split evenly over the first ``devices`` local devices (None: all; the batch is
     padded inside to a multiple of their number), and each device runs its share in sub-batches
     of ``sub_batch`` rows (``lax.map`` over vmapped sub-batches; None: all at once, one vmap;
-    -1: :func:`cpu_sub_batch` rows on a CPU, all at once on an accelerator). Neither choice
-    changes the numbers.
+    -1: :func:`touchdown.runtime.cpu_sub_batch` rows on a CPU, all at once on an accelerator).
+    Neither choice changes the numbers beyond rounding.
 
     ``differentiate`` names the metrics whose derivatives the caller takes (None: every output);
     the other outputs are then constants to JAX's transformations, and their tangents are not
@@ -220,7 +90,6 @@ def _batched_kernel(config, history_every, devices, sub_batch, differentiate):
         )
 
     def batch(params: Params):
-        TRACE_COUNT["n"] += 1
         n = jax.tree.leaves(params)[0].shape[0]
         pad = -n % len(used)
         if pad:  # repeat the last row so that every device gets the same share
@@ -232,15 +101,15 @@ def _batched_kernel(config, history_every, devices, sub_batch, differentiate):
 
 
 def params_batch(table: pd.DataFrame, dtype) -> Params:
-    """Stack the traced columns of ``table`` into a Params pytree of ``(rows,)`` arrays."""
-    return params_from_flat(
-        {name: jnp.asarray(table[name].to_numpy(dtype=float), dtype=dtype) for name in TRACED_NAMES}
-    )
+    """Stack the traced columns of a resolved ``table`` into a Params pytree of ``(rows,)``
+    arrays of ``dtype`` on the default device."""
+    return jax.tree.map(lambda x: jnp.asarray(x, dtype=dtype), table_params(table))
 
 
-def _bucket(n: int, chunk_size: int, n_devices: int = 1) -> int:
-    """Padded chunk length: the next power of two up to ``chunk_size`` (bounded recompiles),
-    rounded up to a multiple of the device count so every device gets the same share."""
+def padded_length(n: int, chunk_size: int, n_devices: int = 1) -> int:
+    """Padded length of a chunk of ``n`` rows: the next power of two up to ``chunk_size``
+    (bounded recompiles), rounded up to a multiple of the device count so every device gets the
+    same share."""
     size = min(chunk_size, 1 << max(n - 1, 0).bit_length())
     return -(-size // n_devices) * n_devices
 
@@ -252,25 +121,27 @@ def chunks(
     chunk_size: int,
     skip: np.ndarray | None = None,
     devices: int | None = None,
+    by_config: bool = True,
 ):
     """The padded, device-split chunks of a resolved table, grouped by static configuration.
 
-    Yields ``(config, rows, params)``: the group's :class:`Config`, the table positions of the
-    chunk's real rows, and their ``Params`` batch padded (by repeating the last row) to a bucketed
-    length and placed over ``devices`` local devices (None: all). Rows in ``skip`` are left out.
+    Yields ``(config, rows, params)``: the group's :class:`Config` (None with ``by_config``
+    False: the rows are not grouped, for computations that no static option changes), the table
+    positions of the chunk's real rows, and their ``Params`` batch padded (by repeating the last
+    row) to :func:`padded_length` and placed over ``devices`` local devices (None: all). Rows in
+    ``skip`` are left out.
     """
     if chunk_size < 1:
         raise InputError(f"chunk_size = {chunk_size} is not allowed: must be >= 1")
     skip = np.zeros(len(table), bool) if skip is None else skip
     used = local_devices(devices)
-    sharding = _row_sharding(used)
-    static = table[list(STATIC_NAMES)].astype(str).agg("|".join, axis=1)
-    for _, index in table.groupby(static, sort=False).indices.items():
+    sharding = row_sharding(used)
+    groups = static_groups(table) if by_config else [(None, np.arange(len(table)))]
+    for config, index in groups:
         index = index[~skip[index]]
         if index.size == 0:
             continue
-        config = config_from_flat(table.iloc[index[0]][list(STATIC_NAMES)].to_dict())
-        size = _bucket(index.size, chunk_size, len(used))
+        size = padded_length(index.size, chunk_size, len(used))
         for start in range(0, index.size, size):
             rows = index[start : start + size]
             padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
@@ -278,47 +149,87 @@ def chunks(
 
 
 def run_table(
-    table: pd.DataFrame,
-    *,
-    dtype,
-    chunk_size: int = 1024,
-    skip: np.ndarray | None = None,
-    devices: int | None = None,
+    table: pd.DataFrame, options: RunOptions, skip: np.ndarray | None = None
 ) -> dict[str, np.ndarray]:
     """Run every row of a resolved table; rows in ``skip`` get NaN metrics and status unstable.
 
-    Each chunk is one call of the jitted kernel with its rows split evenly over ``devices``
-    local devices (None: all); the split moves the numbers by rounding alone.
+    Each chunk is one call of the jitted kernel with its rows split evenly over
+    ``options.devices`` local devices; the split moves the numbers by rounding alone. A row
+    still slipping at its ``numerics.t_end`` runs again for longer (:func:`extend_unsettled`).
 
     Returns:
-        metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``).
+        metric name -> numpy array over rows (metrics, extra metrics, ``bounced``, ``status``,
+        ``simulated_time_s``).
     """
-    n = len(table)
-    out = {name: np.full(n, np.nan) for name in METRICS + EXTRA_METRICS}
-    out["bounced"] = np.zeros(n, bool)
-    out["status"] = np.full(n, UNSTABLE, np.int32)
-    parts = chunks(table, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices)
-    for config, rows, batch in parts:
-        metrics, _ = batched_kernel(config, devices=devices)(batch)
-        for name, values in jax.device_get(metrics).items():
-            out[name][rows] = np.asarray(values)[: rows.size]
-    return out
+
+    def run(rows: pd.DataFrame, skip: np.ndarray | None) -> dict[str, np.ndarray]:
+        n = len(rows)
+        out = {name: np.full(n, np.nan) for name in METRICS + EXTRA_METRICS}
+        out["bounced"] = np.zeros(n, bool)
+        out["status"] = np.full(n, int(Status.UNSTABLE), np.int32)
+        parts = chunks(
+            rows, dtype=options.dtype, chunk_size=options.rows_per_chunk, skip=skip,
+            devices=options.devices,
+        )  # fmt: skip
+        for config, index, batch in parts:
+            metrics, _ = batched_kernel(config, devices=options.devices)(batch)
+            for name, values in jax.device_get(metrics).items():
+                out[name][index] = np.asarray(values)[: index.size]
+        return out
+
+    return extend_unsettled(table, run(table, skip), lambda longer: run(longer, None))
+
+
+def extend_unsettled(
+    table: pd.DataFrame,
+    results: dict[str, np.ndarray],
+    evaluate: Callable[[pd.DataFrame], dict[str, np.ndarray]],
+) -> dict[str, np.ndarray]:
+    """Give the rows whose tread still slips at the end of the simulated time (status
+    ``not_settled``) twice as long, again and again up to ``numerics.t_max`` (rounded down to
+    whole thermal steps): a landing's peak temperature and wear are final only once its wheel
+    rolls. ``evaluate(rows)`` computes the results of a table of such rows (their
+    ``numerics.t_end`` raised); ``results`` get theirs in place, and ``simulated_time_s``, each
+    row's final ``numerics.t_end`` [s] (docs/model.md §14, Simulated time).
+    """
+    t_end = table["numerics.t_end"].to_numpy(dtype=float).copy()
+    step = table["numerics.dt"].to_numpy(dtype=float) * table["numerics.thermal_every"].to_numpy()
+    longest = np.maximum(np.floor(table["numerics.t_max"].to_numpy() / step + 1e-9) * step, t_end)
+    todo = np.flatnonzero((results["status"] == Status.NOT_SETTLED) & (t_end < longest))
+    while todo.size:
+        # whole thermal steps: twice a whole number, or the rounded-down bound
+        t_end[todo] = np.minimum(2.0 * t_end[todo], longest[todo])
+        longer = table.iloc[todo].copy()
+        longer["numerics.t_end"] = t_end[todo]
+        again = evaluate(longer)
+        for name, values in results.items():
+            values[todo] = again[name]
+        todo = todo[(again["status"] == Status.NOT_SETTLED) & (t_end[todo] < longest[todo])]
+    results["simulated_time_s"] = t_end
+    return results
+
+
+def shown_inputs(table: pd.DataFrame, skip: tuple[str, ...] = ()) -> list[str]:
+    """The input columns an output table starts with: the scenario inputs, then the names set
+    explicitly (by the caller, a preset, a parameter file or an override)."""
+    chosen = list(INPUT_NAMES) + [
+        n for n in table.attrs.get("set", []) if n not in INPUT_NAMES and n in table.columns
+    ]
+    return [n for n in chosen if n not in skip]
 
 
 def results_frame(table: pd.DataFrame, results: Mapping[str, np.ndarray], per_aircraft=False):
     """The output DataFrame: scenario inputs, explicitly set parameters, metrics, statuses."""
-    chosen = list(INPUT_NAMES) + [
-        n for n in table.attrs.get("set", []) if n not in INPUT_NAMES and n in table.columns
-    ]
-    frame = table[chosen].copy()
+    frame = table[shown_inputs(table)].copy()
+    frame.attrs = {}  # an output, not a resolved table
     for name in METRICS:
         frame[name] = results[name]
     frame["bounced"] = results["bounced"].astype(bool)
-    status = np.asarray(STATUS_NAMES, dtype=object)[results["status"]]
-    frame["ok"] = np.isin(status, ("ok",))
-    frame["status"] = status
+    frame["ok"] = good(results["status"])
+    frame["status"] = labels(results["status"])
     for name in EXTRA_METRICS:
         frame[name] = results[name]
+    frame["simulated_time_s"] = results["simulated_time_s"]
     if per_aircraft:
         wheels = table["gear.main_wheels"].to_numpy()
         for name in ("wear_g", "friction_energy_j", "tread_energy_j"):
@@ -326,16 +237,19 @@ def results_frame(table: pd.DataFrame, results: Mapping[str, np.ndarray], per_ai
     return frame
 
 
+def refuse_unstable(table: pd.DataFrame) -> None:
+    """:class:`InputError` for a table with a row past a stability limit (the first named)."""
+    unstable = unstable_rows(table)
+    if unstable.any():
+        raise InputError(stability_error(table, unstable))
+
+
 def simulate(
     scenarios: Any = None,
     *,
-    preset: str = "default",
-    params: str | Path | Mapping[str, Any] | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    precision: str | None = None,
-    chunk_size: int = 1024,
     per_aircraft: bool = False,
-    devices: int | None = None,
+    options: RunOptions | None = None,
+    **run: Any,
 ) -> pd.DataFrame:
     """Simulate touchdowns, one row per scenario.
 
@@ -343,30 +257,35 @@ def simulate(
         scenarios: a DataFrame, a sequence of mappings or one mapping of scenario inputs
             (``speed`` [m/s], ``sink_rate`` [m/s], ``prespin`` [-], ``mu`` [-], ``surface``, ...)
             and/or dotted parameter names (``tyre.inertia`` [kg m^2], ...); None: the nominal
-            landing.
-        preset: shipped parameter preset (``default``).
-        params: TOML parameter file or mapping of dotted names, on top of the preset.
-        overrides: dotted name -> value for every row, on top of ``params``.
-        precision: ``float32`` or ``float64`` (needs x64 enabled); None follows JAX's setting.
-        chunk_size: rows per compiled call (bounds memory).
+            landing; or a resolved table (:func:`touchdown.build_table`).
         per_aircraft: add ``aircraft_*`` totals (x ``gear.main_wheels``).
-        devices: how many local devices share each chunk (None: all; see :func:`local_devices`).
+        options: a :class:`~touchdown.RunOptions`; or its fields as keywords (``preset``,
+            ``params``, ``overrides``, ``precision``, ``chunk_size``, ``devices``).
 
     Returns:
-        DataFrame with the inputs, the metrics of MODEL.md section 10, ``bounced``, ``ok``,
+        DataFrame with the inputs, the metrics of docs/model.md §10, ``bounced``, ``ok``,
         ``status`` and diagnostics (``smooth_*``, ``final_*``, heat stored and lost): a row per
         scenario in the order given, indexed 0..n-1 (a DataFrame's own index is not kept).
 
     Raises:
-        InputError: bad input, or a row whose thermal step is above the stable limit.
+        InputError: bad input, or a row whose thermal or mechanical step is above its stable
+            limit.
     """
-    dtype = resolve_dtype(precision)
-    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
-    unstable = unstable_rows(table)
-    if unstable.any():
-        raise InputError(stability_error(table, unstable))
-    results = run_table(table, dtype=dtype, chunk_size=chunk_size, devices=devices)
-    return results_frame(table, results, per_aircraft)
+    options = run_options(options, **run)
+    options.dtype  # noqa: B018 -- a float64 request without x64 fails before any work
+    table = options.table(scenarios)
+    refuse_unstable(table)
+    return results_frame(table, run_table(table, options), per_aircraft)
+
+
+@dataclass(frozen=True)
+class SimulateJob:
+    """What a sweep does with each chunk by default: simulate it, marking unstable rows."""
+
+    kind: str = "simulate"
+
+    def __call__(self, table: pd.DataFrame, options: RunOptions) -> pd.DataFrame:
+        return results_frame(table, run_table(table, options, skip=unstable_rows(table)))
 
 
 def default_history_every(config: Config, snapshots: int = 200) -> int:
@@ -380,14 +299,13 @@ def history_rows(table: pd.DataFrame, *, dtype, every: int | None = None) -> lis
     :func:`simulate_history`); ``every`` None picks :func:`default_history_every`."""
     histories = []
     for i in range(len(table)):
-        row = table.iloc[[i]]
-        config = config_from_flat(row.iloc[0][list(STATIC_NAMES)].to_dict())
+        config = config_of(table, i)
         step = default_history_every(config) if every is None else every
         if step < 1 or config.n_thermal % step:
             raise InputError(
                 f"every = {step} is not allowed: must divide the {config.n_thermal} thermal steps"
             )
-        _, history = batched_kernel(config, step)(params_batch(row, dtype))
+        _, history = batched_kernel(config, step)(params_batch(table.iloc[[i]], dtype))
         histories.append({k: np.asarray(v)[0] for k, v in jax.device_get(history).items()})
     return histories
 
@@ -396,18 +314,16 @@ def simulate_history(
     scenarios: Any = None,
     *,
     every: int | None = None,
-    preset: str = "default",
-    params: str | Path | Mapping[str, Any] | None = None,
-    overrides: Mapping[str, Any] | None = None,
-    precision: str | None = None,
+    options: RunOptions | None = None,
+    **run: Any,
 ) -> list[dict[str, np.ndarray]]:
     """Time histories of a few scenarios (one dict per row), a snapshot every ``every`` thermal
     steps (None: at most 200 snapshots): time, load, friction force, omega and free-rolling omega,
     slip, axle and body displacement, friction flux, energies, wear, the reported temperature per
-    column ``(time, n_theta)`` and the tread field ``(time, n_theta, n_z)``."""
-    dtype = resolve_dtype(precision)
-    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
-    unstable = unstable_rows(table)
-    if unstable.any():
-        raise InputError(stability_error(table, unstable))
+    column ``(time, n_theta)`` and the tread field ``(time, n_theta, n_z)``. ``options`` and the
+    keywords as for :func:`simulate`."""
+    options = run_options(options, **run)
+    dtype = options.dtype
+    table = options.table(scenarios)
+    refuse_unstable(table)
     return history_rows(table, dtype=dtype, every=every)

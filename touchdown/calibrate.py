@@ -29,22 +29,13 @@ import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
-from touchdown.params import (
-    INPUT_NAMES,
-    REGISTRY,
-    STATIC_NAMES,
-    TRACED_NAMES,
-    config_from_flat,
-    params_from_flat,
-    params_to_flat,
-)
-from touchdown.scenarios import (
-    InputError,
-    build_table,
-    check_scalar,
-    stability_error,
-    unstable_rows,
-)
+from touchdown import runtime
+from touchdown._optimise import forward_mode_loss, lbfgs
+from touchdown._version import __version__
+from touchdown.batch import batched_kernel, params_batch, refuse_unstable, simulate
+from touchdown.errors import InputError
+from touchdown.params import INPUT_NAMES, REGISTRY, TRACED_NAMES, params_from_flat, params_to_flat
+from touchdown.scenarios import build_table, check_scalar, single_config
 from touchdown.simulate import METRICS
 
 #: metric -> (kind, tolerance): the residual scale. "rise": relative to the rise above the initial
@@ -105,7 +96,7 @@ class Reference:
 
 
 def default_reference_path() -> Path:
-    """The thesis reference rows shipped with the package (MODEL.md section 11)."""
+    """The thesis reference rows shipped with the package (docs/model.md §11)."""
     return Path(__file__).with_name("data") / "reference_cases.csv"
 
 
@@ -189,8 +180,6 @@ def validate(
     precision: str | None = None,
 ) -> pd.DataFrame:
     """Simulate the reference rows and return :func:`side_by_side`."""
-    from touchdown.batch import simulate
-
     ref = reference if isinstance(reference, Reference) else read_reference(reference)
     model = simulate(
         ref.inputs, preset=preset, params=params, overrides=overrides, precision=precision
@@ -221,8 +210,6 @@ class Calibration:
     def parameter_file(self, preset: str = "default", command: str | None = None) -> str:
         """TOML text: the fitted and fixed values, and a [meta] record of the fit (with the
         ``command`` that ran it, if given)."""
-        from touchdown import __version__
-
         meta = {
             "description": f"fitted by touchdown calibrate to {Path(self.reference.path).name}",
             **({"command": command} if command else {}),
@@ -296,10 +283,14 @@ def objective(
     overrides: Mapping[str, Any] | None = None,
     band_weight: float = 0.0,
 ) -> Objective:
-    """Check the inputs of a fit and build its loss (see :func:`calibrate`). Float64."""
-    from touchdown.batch import batched_kernel, params_batch
-
-    jax.config.update("jax_enable_x64", True)
+    """Check the inputs of a fit and build its loss (see :func:`calibrate`). It computes in
+    float64: call it in JAX's 64-bit mode (``with touchdown.runtime.float64():``, which
+    :func:`calibrate` does for itself)."""
+    if not jax.config.jax_enable_x64:
+        raise InputError(
+            "objective needs 64-bit JAX: call it inside `with touchdown.runtime.float64():` "
+            "(touchdown.calibrate scopes it itself)"
+        )
     ref = reference if isinstance(reference, Reference) else read_reference(reference)
     fit = list(fit)
     if not fit:
@@ -338,13 +329,8 @@ def objective(
     fixed = dict(overrides or {})
 
     table = build_table(ref.inputs, preset=preset, params=params, overrides=fixed)
-    unstable = unstable_rows(table)
-    if unstable.any():
-        raise InputError(stability_error(table, unstable))
-    statics = table[list(STATIC_NAMES)].astype(str).drop_duplicates()
-    if len(statics) > 1:
-        raise InputError("calibrate: every reference row must share the static options")
-    config = config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
+    refuse_unstable(table)
+    config = single_config(table, "calibrate: the reference rows")
     base = params_to_flat(params_batch(table, jnp.float64))
     kernel = batched_kernel(config, devices=1, sub_batch=None, differentiate=chosen)
 
@@ -381,21 +367,7 @@ def objective(
         outside = jax.nn.relu(jnp.abs(r) - BAND_MARGIN)
         return (jnp.sum(r**2) + band_weight * jnp.sum(outside**2)) / count
 
-    @jax.custom_vjp
-    def loss(z):
-        return value(residuals(z))
-
-    def loss_fwd(z):
-        r = residuals(z)
-        jac = jax.jacfwd(residuals)(z)  # (rows, metrics, n_fit): one tangent per parameter
-        return value(r), (r, jac)
-
-    def loss_bwd(saved, g):
-        r, jac = saved
-        slope = r + band_weight * jax.nn.relu(jnp.abs(r) - BAND_MARGIN) * jnp.sign(r)
-        return (g * 2.0 * jnp.einsum("rm,rmk->k", slope, jac) / count,)
-
-    loss.defvjp(loss_fwd, loss_bwd)
+    loss = forward_mode_loss(residuals, value)
 
     x0 = np.array([float(np.asarray(base[n])[0]) for n in fit])
     for i, name in enumerate(fit):
@@ -449,32 +421,19 @@ def calibrate(
         progress: called with one line per iteration (None: silent).
 
     ``metrics``, ``weights``, ``band_weight``, ``bounds``, ``start``, ``preset``, ``params``
-    and ``overrides`` go to :func:`objective`. Runs in float64 (enables JAX's x64 mode).
+    and ``overrides`` go to :func:`objective`. Runs in float64 (JAX's 64-bit mode inside this
+    call only: :func:`touchdown.runtime.float64`).
     """
-    import optax
+    with runtime.float64():
+        return _calibrate(reference, fit, max_iter, tolerance, progress, options)
 
-    from touchdown.batch import simulate
 
+def _calibrate(reference, fit, max_iter, tolerance, progress, options) -> Calibration:
     obj = objective(reference, fit, **options)
-    optimiser = optax.lbfgs()
     z = obj.z0
-    state = optimiser.init(z)
-    value_and_grad = optax.value_and_grad_from_state(obj.loss)
-
-    @jax.jit
-    def step(z, state):
-        value, grad = value_and_grad(z, state=state)
-        updates, state = optimiser.update(grad, state, z, value=value, grad=grad, value_fn=obj.loss)
-        return optax.apply_updates(z, updates), state, value, grad
-
     trace, previous, converged, iterations = [], math.inf, False, 0
     started = time.perf_counter()
-    for iterations in range(1, max_iter + 1):
-        # optax's L-BFGS mixes int32 and int64 counters: allow that under a strict-promotion
-        # caller (our test suite) too
-        with jax.numpy_dtype_promotion("standard"):
-            z, state, value, grad = step(z, state)
-        value = float(value)
+    for iterations, z, value, grad in lbfgs(obj.loss, obj.z0, max_iter):
         x = np.asarray(obj.values_of(z)).tolist()
         trace.append({"iteration": iterations, "loss": value, **dict(zip(obj.fit, x, strict=True))})
         if progress:

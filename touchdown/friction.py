@@ -1,4 +1,4 @@
-"""Slip friction and the semi-implicit wheel-spin update (MODEL.md sections 6-7).
+"""Slip friction and the semi-implicit wheel-spin update (docs/model.md §6-7).
 
 Slip speed v_s = v - r_e omega (> 0: tread slower than the ground). The longitudinal force is
 F_x = F_R * f(v_s) with f(v_s) = mu(lambda) * tanh(v_s / v_eps) and lambda = |v_s| / v.
@@ -38,7 +38,7 @@ def force_per_load(slip_speed, params: Params, config: Config):
 
 
 def temperature_factor(surface_temperature, params: Params, config: Config):
-    """Friction factor of a hot tread, multiplying mu (MODEL.md section 7).
+    """Friction factor of a hot tread, multiplying mu (docs/model.md §7).
 
     ``off``: None (no factor: the callers leave mu alone, nothing is computed in the scan).
     ``exponential``: floor + (1 - floor) exp(-max(T_s - T_ref, 0) / T_scale) with T_s [degC] the

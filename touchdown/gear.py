@@ -1,4 +1,4 @@
-"""Two-mass vertical gear dynamics (MODEL.md section 4).
+"""Two-mass vertical gear dynamics (docs/model.md §4).
 
 y is the body displacement downward since contact, delta the axle displacement downward (= tyre
 deflection; the tyre just touches at t = 0), s = y - delta the strut compression.
@@ -21,8 +21,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from touchdown.params import Params
-from touchdown.tyre import G
+from touchdown.params import GRAVITY, Params
 
 
 @jax.tree_util.register_dataclass
@@ -98,9 +97,9 @@ def gear_step(
     """
     load = tyre_load(state, params)
     strut = strut_force(state, params, strut_model)
-    body_weight = params.landing.mass * (1.0 - params.gear.lift_fraction) * G
+    body_weight = params.landing.mass * (1.0 - params.gear.lift_fraction) * GRAVITY
     body_accel = (body_weight - strut) / params.landing.mass
-    axle_accel = G + (strut - load) / params.gear.wheel_mass
+    axle_accel = GRAVITY + (strut - load) / params.gear.wheel_mass
     if axle_clamped:
         axle_accel = 0.0 * axle_accel
     body_velocity = state.body_velocity + dt * body_accel

@@ -1,6 +1,6 @@
 """Parameters of one scenario: the single source of names, defaults, units and allowed ranges.
 
-Every physical quantity of MODEL.md sections 2-3 is a field of one of the frozen dataclasses below.
+Every physical quantity of docs/model.md §2-3 is a field of one of the frozen dataclasses below.
 Traced values (sweepable per row, differentiable) live in :class:`Params`, a pytree of scalars (or
 of ``(batch,)`` arrays once batched). Static choices (model options, grid sizes, step counts) live
 in :class:`Config`, which is hashable and passed to ``jit`` as a static argument.
@@ -20,6 +20,9 @@ import jax
 
 INF = math.inf
 
+#: gravitational acceleration [m/s^2] (docs/model.md §3)
+GRAVITY = 9.81
+
 
 @dataclass(frozen=True)
 class Spec:
@@ -36,6 +39,11 @@ class Spec:
     choices: tuple[str, ...] | None = None
     integer: bool = False
     static: bool = False
+    #: (low, high) of the envelope of real aircraft touchdowns, inside the allowed range: a value
+    #: outside it is run, with a warning (:class:`touchdown.errors.ImplausibleInputWarning`)
+    plausible: tuple[float, float] | None = None
+    #: the likely slip behind an implausible value, for the warning (e.g. "knots typed as m/s")
+    hint: str = ""
 
     def range_text(self) -> str:
         """Human-readable allowed range, e.g. ``(0, 200] m/s`` or ``one of a, b``."""
@@ -46,6 +54,13 @@ class Spec:
         kind = "an integer in " if self.integer else ""
         unit = f" {self.unit}" if self.unit and self.unit != "-" else ""
         return f"{kind}{left}{_fmt(self.lo)}, {_fmt(self.hi)}{right}{unit}"
+
+    def plausible_text(self) -> str:
+        """The plausible range as text, e.g. ``[30, 110] m/s``, or '' where none is stated."""
+        if self.plausible is None:
+            return ""
+        unit = f" {self.unit}" if self.unit and self.unit != "-" else ""
+        return f"[{_fmt(self.plausible[0])}, {_fmt(self.plausible[1])}]{unit}"
 
     def check(self, value: Any) -> str | None:
         """Return an error text if ``value`` (a scalar) is not allowed, else None."""
@@ -78,13 +93,16 @@ def _fmt(x: float | None) -> str:
     return f"{x:g}"
 
 
-def _param(name, default, unit, doc, lo=-INF, hi=INF, *, lo_open=False, hi_open=False, **kw):
+def _param(name, default, unit, doc, lo=-INF, hi=INF, *, lo_open=False, hi_open=False,
+           compare=True, **kw):  # fmt: skip
     spec = Spec(name, default, unit, doc, lo, hi, lo_open, hi_open, **kw)
-    return dataclasses.field(default=default, metadata={"spec": spec})
+    # compare=False: a static choice the compiled kernel never reads, so it is not part of
+    # the kernel's cache key
+    return dataclasses.field(default=default, metadata={"spec": spec}, compare=compare)
 
 
-def _positive(name, default, unit, doc, hi=INF):
-    return _param(name, default, unit, doc, 0.0, hi, lo_open=True)
+def _positive(name, default, unit, doc, hi=INF, **kw):
+    return _param(name, default, unit, doc, 0.0, hi, lo_open=True, **kw)
 
 
 def _pytree(cls):
@@ -98,29 +116,53 @@ def _pytree(cls):
 
 @_pytree
 class Landing:
-    """Scenario inputs of MODEL.md section 2 (temperatures in degC at this boundary)."""
+    """Scenario inputs of docs/model.md §2 (temperatures in degC at this boundary). The plausible
+    ranges span real aircraft touchdowns, from light aircraft to the largest transports."""
 
-    speed: Any = _positive("speed", 75.6, "m/s", "ground speed at touchdown, held constant", 150.0)
-    sink_rate: Any = _param("sink_rate", 2.5, "m/s", "vertical speed at first contact", 0.0, 10.0)
+    speed: Any = _positive(
+        "speed", 75.6, "m/s", "ground speed at touchdown, held constant", 150.0,
+        plausible=(30.0, 110.0), hint="knots typed as m/s? (1 kt = 0.514 m/s)",
+    )  # fmt: skip
+    sink_rate: Any = _param(
+        "sink_rate", 2.5, "m/s", "vertical speed at first contact", 0.0, 10.0,
+        plausible=(0.0, 5.0), hint="ft/s typed as m/s? (10 ft/s = 3.05 m/s, the design limit)",
+    )  # fmt: skip
     prespin: Any = _param(
-        "prespin", 0.0, "-", "tread surface speed before contact / ground speed", 0.0, 2.0
-    )
-    mass: Any = _positive("mass", 18484.0, "kg", "aircraft mass carried by this wheel", 1.0e5)
-    mu: Any = _param("mu", 0.65, "-", "friction coefficient of the `constant` model", 0.0, 2.0)
-    t_tread0: Any = _param("t_tread0", 22.0, "degC", "initial tread temperature", -60.0, 150.0)
-    t_runway: Any = _param("t_runway", 22.0, "degC", "runway surface temperature", -60.0, 100.0)
-    t_air: Any = _param("t_air", 22.0, "degC", "air temperature", -60.0, 60.0)
+        "prespin", 0.0, "-", "tread surface speed before contact / ground speed", 0.0, 2.0,
+        plausible=(0.0, 1.5), hint="a percentage typed as a fraction? (1 = ground speed)",
+    )  # fmt: skip
+    mass: Any = _positive(
+        "mass", 18484.0, "kg", "aircraft mass carried by this wheel", 1.0e5,
+        plausible=(200.0, 40000.0), hint="the aircraft's mass instead of one wheel's share?",
+    )  # fmt: skip
+    mu: Any = _param(
+        "mu", 0.65, "-", "friction coefficient of the `constant` model", 0.0, 2.0,
+        plausible=(0.05, 1.2),
+    )  # fmt: skip
+    t_tread0: Any = _param(
+        "t_tread0", 22.0, "degC", "initial tread temperature", -60.0, 150.0,
+        plausible=(-55.0, 90.0), hint="kelvin typed as degC?",
+    )  # fmt: skip
+    t_runway: Any = _param(
+        "t_runway", 22.0, "degC", "runway surface temperature", -60.0, 100.0,
+        plausible=(-55.0, 75.0), hint="kelvin typed as degC?",
+    )  # fmt: skip
+    t_air: Any = _param(
+        "t_air", 22.0, "degC", "air temperature", -60.0, 60.0,
+        plausible=(-55.0, 55.0), hint="kelvin typed as degC?",
+    )  # fmt: skip
     spin_torque: Any = _param(
         "spin_torque", 0.0, "N m", "drive torque kept on the wheel after contact", -1e5, 1e5
     )
     inflation_pressure: Any = _param(
-        "inflation_pressure", 1.482e6, "Pa", "tyre inflation pressure", 1e5, 5e6
-    )
+        "inflation_pressure", 1.482e6, "Pa", "tyre inflation pressure", 1e5, 5e6,
+        plausible=(2.5e5, 2.2e6), hint="psi or bar typed as Pa? (1 psi = 6895 Pa)",
+    )  # fmt: skip
 
 
 @_pytree
 class Gear:
-    """Two-mass vertical gear (MODEL.md section 4)."""
+    """Two-mass vertical gear (docs/model.md §4)."""
 
     wheel_mass: Any = _positive("gear.wheel_mass", 184.4, "kg", "unsprung mass: tyre + rim", 5000.0)
     strut_stiffness: Any = _positive(
@@ -168,7 +210,7 @@ class Gear:
 
 @_pytree
 class Tyre:
-    """Tyre geometry, vertical stiffness and spin inertia (MODEL.md sections 3, 5, 6)."""
+    """Tyre geometry, vertical stiffness and spin inertia (docs/model.md §3, §5, §6)."""
 
     radius: Any = _positive("tyre.radius", 0.6223, "m", "unloaded tyre radius R", 3.0)
     width: Any = _positive("tyre.width", 0.4826, "m", "tyre section width D", 2.0)
@@ -208,7 +250,7 @@ class Tyre:
 
 @_pytree
 class Friction:
-    """Slip friction (MODEL.md sections 6-7). C1-C3 default to the row's `surface`."""
+    """Slip friction (docs/model.md §6-7). C1-C3 default to the row's `surface`."""
 
     slip_speed_scale: Any = _positive(
         "friction.slip_speed_scale", 0.1, "m/s", "regularisation v_eps of sign(v_s)", 10.0
@@ -240,7 +282,7 @@ class Friction:
 
 @_pytree
 class Thermal:
-    """Heat partition, tread and runway materials, measurement footprint (MODEL.md section 8)."""
+    """Heat partition, tread and runway materials, measurement footprint (docs/model.md §8)."""
 
     eta: Any = _param("thermal.eta", 0.9, "-", "tread share of friction heat (`fixed`)", 0.0, 1.0)
     tread_conductivity: Any = _positive(
@@ -294,7 +336,7 @@ class Thermal:
 
 @_pytree
 class Wear:
-    """Archard wear with temperature-dependent hardness (MODEL.md section 9)."""
+    """Archard wear with temperature-dependent hardness (docs/model.md §9)."""
 
     archard_k: Any = _param("wear.archard_k", 4.6e-4, "-", "Archard wear coefficient K_e", 0.0, 1.0)
     shore_20: Any = _param("wear.shore_20", 70.0, "Shore A", "hardness at 20 degC", 0.0, 100.0)
@@ -311,14 +353,16 @@ class Rig:
 
 @_pytree
 class Approach:
-    """Wheel aerodynamics during the approach (MODEL.md section 13; docs/approach.md)."""
+    """Wheel aerodynamics during the approach (docs/model.md §13; docs/approach.md)."""
 
     air_speed: Any = _positive(
-        "approach.air_speed", 80.7, "m/s", "air speed U during the approach (no headwind)", 150.0
-    )
+        "approach.air_speed", 80.7, "m/s", "air speed U during the approach (no headwind)", 150.0,
+        plausible=(30.0, 110.0), hint="knots typed as m/s? (1 kt = 0.514 m/s)",
+    )  # fmt: skip
     time: Any = _positive(
-        "approach.time", 45.0, "s", "spin-up time from gear extension to touchdown", 3600.0
-    )
+        "approach.time", 45.0, "s", "spin-up time from gear extension to touchdown", 3600.0,
+        plausible=(5.0, 300.0), hint="gear extension to touchdown takes minutes, not longer",
+    )  # fmt: skip
     omega0: Any = _param(
         "approach.omega0", 0.0, "rad/s", "wheel speed at gear extension", 0.0, 1000.0
     )
@@ -375,7 +419,7 @@ class Approach:
 
 @_pytree
 class Turbine:
-    """Savonius drag turbine on the rim (MODEL.md section 13; docs/approach.md)."""
+    """Savonius drag turbine on the rim (docs/model.md §13; docs/approach.md)."""
 
     diameter: Any = _positive("turbine.diameter", 0.51, "m", "rotor diameter d = 2 R_t", 2.5)
     height: Any = _positive("turbine.height", 0.25, "m", "rotor height h (swept area d h)", 5.0)
@@ -401,7 +445,7 @@ class Turbine:
 
 @_pytree
 class Params:
-    """All traced parameters of one scenario, grouped as in MODEL.md section 3. The touchdown
+    """All traced parameters of one scenario, grouped as in docs/model.md §3. The touchdown
     ignores ``approach`` and ``turbine`` (section 13): :mod:`touchdown.approach` reads them."""
 
     landing: Landing = dataclasses.field(default_factory=Landing)
@@ -542,6 +586,18 @@ class Config:
         lo_open=True,
         static=True,
     )
+    t_max: float = _param(
+        "numerics.t_max",
+        1.0,
+        "s",
+        "longest simulated time: a touchdown still slipping at numerics.t_end runs again for "
+        "twice as long, up to this (rounded down to whole thermal steps)",
+        0.0,
+        10.0,
+        lo_open=True,
+        static=True,
+        compare=False,  # read by the host (batch.extend_unsettled), not by the kernel
+    )
     peak_sharpness: float = _param(
         "numerics.peak_sharpness",
         1.0,
@@ -600,7 +656,7 @@ for _group, _cls in _GROUPS.items():
 for _name, (_field, _spec) in _specs(Config).items():
     REGISTRY[_name] = (None, _field, _spec)
 
-#: scenario inputs of MODEL.md section 2 that are not numbers
+#: scenario inputs of docs/model.md §2 that are not numbers
 SURFACE_SPEC = Spec(
     "surface",
     "dry_concrete",

@@ -13,6 +13,9 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from touchdown.params import INPUT_NAMES
+from touchdown.sweep import read_dataset
+
 #: axis labels of the quantities the figures show
 LABELS = {
     "speed": "ground speed [m/s]",
@@ -157,8 +160,6 @@ def map_figure(frame: pd.DataFrame, x: str, y: str, metrics: Sequence[str], t_cr
 def _varying(frame: pd.DataFrame, shown: Sequence[str]) -> str:
     """The named cases, inputs and set parameters that vary in ``frame`` beside the ``shown``
     axes, as text ('' when none does): what one cell of a map over ``shown`` aggregates."""
-    from touchdown.params import INPUT_NAMES
-
     parts = []
     if "case" in frame and frame["case"].nunique() > 1:  # a sweep's named cases, by their labels
         parts.append("cases " + ", ".join(map(str, frame["case"].unique())))
@@ -351,8 +352,6 @@ def map_axes(frame: pd.DataFrame, x: str | None = None, y: str | None = None):
     more), the others the inputs that vary most (scenario inputs before set parameters); y is
     None where only one input varies (:func:`profile_figure`). Raises ValueError naming the
     option, the column and the inputs that vary."""
-    from touchdown.params import INPUT_NAMES
-
     def numbers(name):
         column = frame[name]
         return pd.api.types.is_numeric_dtype(column) and not pd.api.types.is_bool_dtype(column)
@@ -397,8 +396,6 @@ def plot_dataset(
     (``*_profile`` files). ``where`` keeps the rows of one slice first (:func:`select`), e.g.
     ``{"prespin": 0}``. Raises ValueError where no row is ok.
     """
-    from touchdown.sweep import read_dataset
-
     frame = read_dataset(directory)
     if frame.empty:
         raise ValueError(f"{directory}: no part-*.parquet files")

@@ -1,5 +1,6 @@
-"""Minimum pre-spin (MODEL.md section 12): the smallest pre-spin fraction p in [0, p_max] whose
-peak reported tread temperature stays at or below ``t_crit``, for every row of a batch.
+"""Minimum pre-spin (docs/model.md §12, docs/prespin.md): the smallest pre-spin fraction p in
+[0, p_max] whose peak reported tread temperature stays at or below ``t_crit``, for every row of a
+batch.
 
 One jitted function per chunk: a coarse scan of p finds the first crossing (so a curve that is not
 monotone still gives the *smallest* safe p), then a safeguarded Newton iteration inside the
@@ -17,7 +18,8 @@ from __future__ import annotations
 
 import dataclasses
 import functools
-from pathlib import Path
+import json
+from dataclasses import dataclass
 from typing import Any
 
 import jax
@@ -25,34 +27,32 @@ import jax.numpy as jnp
 import numpy as np
 import pandas as pd
 
-from touchdown._roots import SAFE_AT_START, SOLVED, UNREACHABLE, search
+from touchdown._optimise import forward_mode_loss, lbfgs
+from touchdown._roots import search
 from touchdown.batch import (
-    _row_sharding,
     batched_kernel,
     chunks,
-    local_devices,
+    extend_unsettled,
     params_batch,
-    resolve_dtype,
+    refuse_unstable,
+    shown_inputs,
 )
-from touchdown.params import INPUT_NAMES, STATIC_NAMES, Config, config_from_flat
+from touchdown.errors import InputError
+from touchdown.options import RunOptions, run_options
+from touchdown.params import Config, Spec
+from touchdown.runtime import local_devices, row_sharding
 from touchdown.scenarios import (
-    InputError,
-    build_table,
     check_count,
     check_scalar,
     check_value,
+    single_config,
     unstable_rows,
+    warn_implausible,
 )
-from touchdown.simulate import NOT_SETTLED as STILL_SKIDDING
+from touchdown.status import Status, good, labels
 
-#: statuses of a row
-PRESPIN_STATUS = (
-    "solved", "safe_at_zero", "unreachable", "not_converged", "unstable", "not_settled"
-)  # fmt: skip
-SAFE_AT_ZERO = SAFE_AT_START  # the search's codes, then this module's
-UNSTABLE, NOT_SETTLED = 4, 5
 RESULT_COLUMNS = ("min_prespin", "peak_temp_at_min_c", "iterations", "converged", "status")
-#: default largest pre-spin considered (MODEL.md section 12): the wheel may be over-spun, and a
+#: default largest pre-spin considered (docs/model.md §12): the wheel may be over-spun, and a
 #: rim-only pre-spin needs more than 1 on fast, hard landings
 P_MAX = 1.5
 
@@ -96,20 +96,28 @@ def solver_kernel(
         # a safe answer holds only if the tread has stopped slipping by t_end: the peak is a
         # max over time, so one still skidding may yet rise past t_crit (an unreachable row's
         # peak is above it already). The search kept the status of the touchdown at its answer.
-        safe = (status == SOLVED) | (status == SAFE_AT_ZERO)
-        settling = touchdown_status == STILL_SKIDDING
-        status = jnp.where(safe & settling, NOT_SETTLED, status)
+        safe = (status == Status.SOLVED) | (status == Status.SAFE_AT_ZERO)
+        settling = touchdown_status == Status.NOT_SETTLED
+        status = jnp.where(safe & settling, int(Status.NOT_SETTLED), status)
         converged = safe & ~settling
         return p, excess + t_crit, iterations, converged, status
 
     return jax.jit(solve)
 
 
+#: the critical temperatures of rubber (reversion from about 150 degC, decomposition to about
+#: 350 degC): a t_crit outside is run, with a warning (kelvin typed as degC?)
+T_CRIT_SPEC = Spec("t_crit", 200.0, "degC", "critical peak tread temperature", -50.0, 1000.0,
+                   plausible=(80.0, 400.0), hint="kelvin typed as degC?")  # fmt: skip
+
+
 def check_options(t_crit: float, p_max: float, tolerance: float) -> tuple[float, float, float]:
-    """The solver's scalar options, checked: t_crit in [-50, 1000] degC, p_max in (0, 2],
-    tolerance in (0, 0.1]."""
+    """The solver's scalar options, checked: t_crit in [-50, 1000] degC (a warning outside its
+    plausible range), p_max in (0, 2], tolerance in (0, 0.1]."""
+    t_crit = check_scalar("t_crit", t_crit, -50.0, 1000.0)
+    warn_implausible("t_crit", t_crit, T_CRIT_SPEC)
     return (
-        check_scalar("t_crit", t_crit, -50.0, 1000.0),
+        t_crit,
         check_scalar("p_max", p_max, 0.0, 2.0, open_low=True),
         check_scalar("tolerance", tolerance, 0.0, 0.1, open_low=True),
     )
@@ -132,41 +140,97 @@ def check_modes(modes: Any, where: str = "prespin_modes") -> tuple[str, ...] | N
 
 
 def solve_table(
-    table: pd.DataFrame,
-    *,
-    t_crit: float,
-    p_max: float,
-    tolerance: float,
-    n_scan: int,
-    max_iter: int,
-    dtype,
-    chunk_size: int,
-    devices: int | None,
-) -> dict[str, np.ndarray]:
-    """Run the solver on every row of a resolved table (thermally unstable rows are marked;
-    ``min_prespin`` is NaN where no pre-spin up to ``p_max`` is safe)."""
-    n = len(table)
-    out = {
-        "min_prespin": np.full(n, np.nan),
-        "peak_temp_at_min_c": np.full(n, np.nan),
-        "iterations": np.zeros(n, np.int32),
-        "converged": np.zeros(n, bool),
-        "status": np.full(n, UNSTABLE, np.int32),
-    }
-    parts = chunks(
-        table, dtype=dtype, chunk_size=chunk_size, skip=unstable_rows(table), devices=devices
-    )
-    for config, rows, params in parts:
-        solver = solver_kernel(config, n_scan, max_iter, devices)
-        result = jax.device_get(
-            solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
-        )
-        for name, values in zip(RESULT_COLUMNS, result, strict=True):
-            out[name][rows] = np.asarray(values)[: rows.size]
+    table: pd.DataFrame, options: RunOptions, *, t_crit: float, p_max: float, tolerance: float,
+    n_scan: int, max_iter: int,
+) -> dict[str, np.ndarray]:  # fmt: skip
+    """Run the solver on every row of a resolved table (rows past a stability limit are marked
+    ``unstable``; ``min_prespin`` is NaN where no pre-spin up to ``p_max`` is safe). A safe
+    answer whose tread still slips at ``numerics.t_end`` is solved again over a longer time
+    (:func:`touchdown.batch.extend_unsettled`)."""
+    dtype = options.dtype
+
+    def solve(rows: pd.DataFrame) -> dict[str, np.ndarray]:
+        n = len(rows)
+        out = {
+            "min_prespin": np.full(n, np.nan),
+            "peak_temp_at_min_c": np.full(n, np.nan),
+            "iterations": np.zeros(n, np.int32),
+            "converged": np.zeros(n, bool),
+            "status": np.full(n, int(Status.UNSTABLE), np.int32),
+        }
+        parts = chunks(
+            rows, dtype=dtype, chunk_size=options.rows_per_chunk, skip=unstable_rows(rows),
+            devices=options.devices,
+        )  # fmt: skip
+        for config, index, params in parts:
+            solver = solver_kernel(config, n_scan, max_iter, options.devices)
+            result = jax.device_get(
+                solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
+            )
+            for name, values in zip(RESULT_COLUMNS, result, strict=True):
+                out[name][index] = np.asarray(values)[: index.size]
+        return out
+
+    out = extend_unsettled(table, solve(table), solve)
     # no pre-spin up to p_max is safe: there is no minimum (the peak at p_max is kept), as the
     # rotor sizing has no height for an unreachable target
-    out["min_prespin"][out["status"] == UNREACHABLE] = np.nan
+    out["min_prespin"][out["status"] == Status.UNREACHABLE] = np.nan
     return out
+
+
+@dataclass(frozen=True)
+class MinPrespin:
+    """The minimum pre-spin solver's settings, checked when made: what :func:`min_prespin` runs,
+    and what a sweep of it (``touchdown prespin SPEC --out DIR``) runs on every chunk."""
+
+    t_crit: float = 200.0
+    p_max: float = P_MAX
+    tolerance: float = 1e-3
+    n_scan: int = 6
+    max_iter: int = 30
+    modes: tuple[str, ...] | None = None
+
+    def __post_init__(self):
+        t_crit, p_max, tolerance = check_options(self.t_crit, self.p_max, self.tolerance)
+        object.__setattr__(self, "t_crit", t_crit)
+        object.__setattr__(self, "p_max", p_max)
+        object.__setattr__(self, "tolerance", tolerance)
+        check_count("n_scan", self.n_scan, 2, 200)
+        check_count("max_iter", self.max_iter, 1, 200)
+        object.__setattr__(self, "modes", check_modes(self.modes))
+
+    @property
+    def kind(self) -> str:
+        """The solver and its settings, as a sweep's run hash and metadata name them."""
+        settings = {"t_crit": self.t_crit, "p_max": self.p_max, "tolerance": self.tolerance,
+                    "modes": self.modes}  # fmt: skip
+        return f"min_prespin {json.dumps(settings)}"
+
+    def __call__(self, table: pd.DataFrame, options: RunOptions) -> pd.DataFrame:
+        """The solved rows of a resolved table: one block of rows per mode, in the order of
+        ``modes`` (None: the table's own), with a ``tyre.prespin_mode`` column."""
+        frames = []
+        for mode in self.modes or (None,):
+            solved_table = table
+            if mode is not None:
+                solved_table = table.copy()
+                solved_table["tyre.prespin_mode"] = mode
+            if (solved_table["tyre.prespin_mode"] == "rim_only").any() and (
+                solved_table["tyre.wheel_model"] != "ring"
+            ).any():
+                raise InputError(
+                    "tyre.prespin_mode = 'rim_only' needs tyre.wheel_model = 'ring' (a rigid "
+                    "wheel has no rim apart from its tread)"
+                )
+            solved = solve_table(
+                solved_table, options, t_crit=self.t_crit, p_max=self.p_max,
+                tolerance=self.tolerance, n_scan=self.n_scan, max_iter=self.max_iter,
+            )  # fmt: skip
+            frame = prespin_frame(solved_table, solved, self.t_crit)
+            if "tyre.prespin_mode" not in frame.columns:
+                frame.insert(0, "tyre.prespin_mode", solved_table["tyre.prespin_mode"].to_numpy())
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
 
 
 def min_prespin(
@@ -178,12 +242,8 @@ def min_prespin(
     n_scan: int = 6,
     max_iter: int = 30,
     prespin_modes: tuple[str, ...] | None = None,
-    preset: str = "default",
-    params: str | Path | dict | None = None,
-    overrides: dict | None = None,
-    precision: str | None = None,
-    chunk_size: int = 1024,
-    devices: int | None = None,
+    options: RunOptions | None = None,
+    **run: Any,
 ) -> pd.DataFrame:
     """The minimum pre-spin fraction per row (see the module docstring).
 
@@ -196,55 +256,25 @@ def min_prespin(
         max_iter: evaluations of the peak and its slope after the scan.
         prespin_modes: ``tyre.prespin_mode`` values to solve for, side by side (long format, a
             ``tyre.prespin_mode`` column); None: the preset's. ``rim_only`` needs the ring wheel.
+        options: a :class:`~touchdown.RunOptions`, or its fields as keywords.
 
     Returns:
         DataFrame: the inputs, ``min_prespin``, ``peak_temp_at_min_c``, ``iterations``,
         ``converged``, ``status`` (solved, safe_at_zero, unreachable: even ``p_max`` is too hot,
         min_prespin NaN and the peak the one at p_max; not_converged, unstable, not_settled: safe up
         to ``numerics.t_end`` but the tread still skids there, so its peak may yet rise: raise
-        t_end), ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
+        t_end), ``ok``, ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
     """
-    t_crit, p_max, tolerance = check_options(t_crit, p_max, tolerance)
-    n_scan = check_count("n_scan", n_scan, 2, 200)
-    max_iter = check_count("max_iter", max_iter, 1, 200)
-    dtype = np.dtype(resolve_dtype(precision))
-    table = build_table(scenarios, preset=preset, params=params, overrides=overrides)
-    return solve_modes(
-        table, prespin_modes, t_crit=t_crit, p_max=p_max, tolerance=tolerance, n_scan=n_scan,
-        max_iter=max_iter, dtype=dtype, chunk_size=chunk_size, devices=devices,
-    )  # fmt: skip
-
-
-def solve_modes(table: pd.DataFrame, modes, **options) -> pd.DataFrame:
-    """:func:`solve_table` for each ``tyre.prespin_mode`` in ``modes`` (None: the table's), as
-    one long DataFrame with a ``tyre.prespin_mode`` column, blocks in the order of ``modes``."""
-    frames = []
-    for mode in check_modes(modes) or (None,):
-        solved_table = table
-        if mode is not None:
-            solved_table = table.copy()
-            solved_table["tyre.prespin_mode"] = mode
-            solved_table.attrs = table.attrs
-        if (solved_table["tyre.prespin_mode"] == "rim_only").any() and (
-            solved_table["tyre.wheel_model"] != "ring"
-        ).any():
-            raise InputError(
-                "tyre.prespin_mode = 'rim_only' needs tyre.wheel_model = 'ring' (a rigid wheel "
-                "has no rim apart from its tread)"
-            )
-        frame = prespin_frame(solved_table, solve_table(solved_table, **options), options["t_crit"])
-        if "tyre.prespin_mode" not in frame.columns:
-            frame.insert(0, "tyre.prespin_mode", solved_table["tyre.prespin_mode"].to_numpy())
-        frames.append(frame)
-    return pd.concat(frames, ignore_index=True)
+    job = MinPrespin(t_crit, p_max, tolerance, n_scan, max_iter, prespin_modes)
+    options = run_options(options, **run)
+    options.dtype  # noqa: B018 -- a float64 request without x64 fails before any work
+    return job(options.table(scenarios), options)
 
 
 def prespin_frame(table: pd.DataFrame, solved: dict, t_crit: float) -> pd.DataFrame:
     """Inputs (without the ignored ``prespin``) beside the solver's columns."""
-    chosen = [n for n in INPUT_NAMES if n != "prespin"] + [
-        n for n in table.attrs.get("set", []) if n not in INPUT_NAMES and n in table.columns
-    ]
-    frame = table[chosen].copy()
+    frame = table[shown_inputs(table, skip=("prespin",))].copy()
+    frame.attrs = {}
     frame["t_crit_c"] = t_crit
     frame["min_prespin"] = solved["min_prespin"]
     frame["omega0_at_min_rad_s"] = (
@@ -253,19 +283,10 @@ def prespin_frame(table: pd.DataFrame, solved: dict, t_crit: float) -> pd.DataFr
     frame["peak_temp_at_min_c"] = solved["peak_temp_at_min_c"]
     frame["iterations"] = solved["iterations"]
     frame["converged"] = solved["converged"].astype(bool)
-    frame["status"] = np.asarray(PRESPIN_STATUS, dtype=object)[solved["status"]]
-    frame["ok"] = np.isin(frame["status"], ("solved", "safe_at_zero"))
+    frame["status"] = labels(solved["status"])
+    frame["ok"] = good(solved["status"])
+    frame["simulated_time_s"] = solved["simulated_time_s"]
     return frame
-
-
-__all__ = [
-    "PRESPIN_STATUS",
-    "check_options",
-    "min_prespin",
-    "prespin_frame",
-    "solve_table",
-    "solver_kernel",
-]
 
 
 # --- robust design over a landing population ------------------------------------------------------
@@ -282,11 +303,8 @@ def design_prespin(
     max_iter: int = 30,
     check: Any = None,
     curve_points: int = 11,
-    preset: str = "default",
-    params: str | Path | dict | None = None,
-    overrides: dict | None = None,
-    precision: str | None = None,
-    devices: int | None = None,
+    options: RunOptions | None = None,
+    **run: Any,
 ) -> dict[str, Any]:
     """One pre-spin setting for a whole landing population, chosen with optax (L-BFGS).
 
@@ -295,122 +313,113 @@ def design_prespin(
     logit S(x) = logit(target), found by minimising (logit S - logit target)^2 over
     z = logit(x / x_max). Working with log S and log(1 - S) (log-sum-exp of log-sigmoids) keeps
     the gradient alive where S saturates near 0 or 1: far-off landings still pull, weighted by how
-    far they are. dS/dx is one forward-mode tangent (behind a custom VJP, as in calibrate).
+    far they are. dS/dx is one forward-mode tangent (:mod:`touchdown._optimise`).
 
-    ``parametrisation``: ``fraction`` (every landing pre-spun to x of its ground speed) or
-    ``omega`` (every wheel spun to x rad/s before touchdown: p_i = x R / v_i, at most ``p_max``).
+    Args:
+        population: the landings (rows as for :func:`touchdown.simulate`; one static
+            configuration).
+        t_crit: critical peak reported tread temperature [degC].
+        target: the exceedance P(peak > t_crit) to reach, in (0, 1).
+        sharpness: temperature scale of the smooth exceedance [K].
+        parametrisation: ``fraction`` (every landing pre-spun to x of its ground speed) or
+            ``omega`` (every wheel spun to x rad/s before touchdown: p_i = x R / v_i, at most
+            ``p_max``).
+        check: a fresh sample of landings to measure the design's exceedance on (or None).
+        options: a :class:`~touchdown.RunOptions`, or its fields as keywords.
 
     Returns a dict: ``setting`` (x) and ``unit``, ``smooth_exceedance`` and ``exceedance`` (hard
     indicator) on the population, ``check_exceedance`` on the fresh sample ``check`` (rows) if
     given, ``trace`` (DataFrame: iteration, setting, loss) and ``curve`` (DataFrame: hard
     exceedance on the population at ``curve_points`` settings over [0, x_max]).
     """
-    import optax
-
     t_crit, p_max, _ = check_options(t_crit, p_max, 1e-3)
-    if not 0 < target < 1:
+    target = check_scalar("target", target, 0.0, 1.0, open_low=True)
+    if target >= 1.0:
         raise InputError(f"target = {target!r} is not allowed: must be in (0, 1)")
-    if not sharpness > 0:
-        raise InputError(f"sharpness = {sharpness!r} is not allowed: must be > 0 K")
+    sharpness = check_scalar("sharpness", sharpness, 0.0, 100.0, open_low=True)
     if parametrisation not in ("fraction", "omega"):
         raise InputError(
             f"parametrisation = {parametrisation!r} is not allowed: must be fraction or omega"
         )
-    dtype = resolve_dtype(precision)
-    used = local_devices(devices)
+    max_iter = check_count("max_iter", max_iter, 1, 1000)
+    curve_points = check_count("curve_points", curve_points, 2, 1000)
+    options = run_options(options, **run)
+    dtype = options.dtype
+    sharding = row_sharding(local_devices(options.devices))
 
-    def prepared(rows):
-        table = build_table(rows, preset=preset, params=params, overrides=overrides)
-        unstable = unstable_rows(table)
-        if unstable.any():
-            from touchdown.scenarios import stability_error
-
-            raise InputError(stability_error(table, unstable))
-        if len(table[list(STATIC_NAMES)].astype(str).drop_duplicates()) > 1:
-            raise InputError("design_prespin: every landing must share the static options")
-        config = config_from_flat(table.iloc[0][list(STATIC_NAMES)].to_dict())
-        return config, jax.device_put(params_batch(table, dtype), _row_sharding(used))
+    def prepared(rows) -> tuple[Config, Any]:
+        table = options.table(rows)
+        refuse_unstable(table)
+        config = single_config(table, "design_prespin: the landings")
+        return config, jax.device_put(params_batch(table, dtype), sharding)
 
     config, base = prepared(population)
-    kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
+    kernel = batched_kernel(config, devices=options.devices, differentiate=("peak_temp_c",))
     ratio = np.asarray(base.landing.speed / base.tyre.radius)  # omega0 per unit pre-spin
     x_max = p_max if parametrisation == "fraction" else p_max * float(ratio.min())
-    unit = "-" if parametrisation == "fraction" else "rad/s"
 
-    def peaks(x, batch):
-        if parametrisation == "fraction":
-            prespin = jnp.full_like(batch.landing.prespin, x)
-        else:
-            prespin = jnp.minimum(x * batch.tyre.radius / batch.landing.speed, p_max)
-        landing = dataclasses.replace(batch.landing, prespin=prespin)
-        return kernel(dataclasses.replace(batch, landing=landing))[0]["peak_temp_c"]
-
+    peaks = functools.partial(_peaks, kernel, parametrisation, p_max)
     log_n = float(np.log(len(ratio)))
     goal = float(np.log(target) - np.log1p(-target))
-
-    def logit_exceedance(x):
-        u = (peaks(x, base) - t_crit) / sharpness
-        log_s = jax.nn.logsumexp(jax.nn.log_sigmoid(u)) - log_n
-        log_not = jax.nn.logsumexp(jax.nn.log_sigmoid(-u)) - log_n
-        return log_s - log_not
 
     def setting_of(z):
         return x_max * jax.nn.sigmoid(z)
 
-    @jax.custom_vjp
-    def loss(z):
-        return (logit_exceedance(setting_of(z)) - goal) ** 2
+    def logit_exceedance(z):
+        u = (peaks(setting_of(z), base) - t_crit) / sharpness
+        log_s = jax.nn.logsumexp(jax.nn.log_sigmoid(u)) - log_n
+        log_not = jax.nn.logsumexp(jax.nn.log_sigmoid(-u)) - log_n
+        return log_s - log_not
 
-    def loss_fwd(z):
-        x, dx = jax.jvp(setting_of, (z,), (jnp.ones_like(z),))
-        value, slope = jax.jvp(logit_exceedance, (x,), (dx,))
-        return (value - goal) ** 2, 2.0 * (value - goal) * slope
-
-    def loss_bwd(saved, g):
-        return (g * saved,)
-
-    loss.defvjp(loss_fwd, loss_bwd)
-    optimiser = optax.lbfgs()
-    value_and_grad = optax.value_and_grad_from_state(loss)
-
-    @jax.jit
-    def step(z, state):
-        value, grad = value_and_grad(z, state=state)
-        updates, state = optimiser.update(grad, state, z, value=value, grad=grad, value_fn=loss)
-        return optax.apply_updates(z, updates), state, value
-
-    z = jnp.asarray(0.0, dtype)  # the middle of the range
-    state = optimiser.init(z)
-    trace = []
-    for iteration in range(1, max_iter + 1):
-        with jax.numpy_dtype_promotion("standard"):  # optax mixes int32 and int64 counters
-            z, state, value = step(z, state)
-        trace.append(
-            {"iteration": iteration, "setting": float(setting_of(z)), "loss": float(value)}
-        )
-        if float(value) < 1e-10:
+    loss = forward_mode_loss(logit_exceedance, lambda value: (value - goal) ** 2)
+    z, trace = jnp.asarray(0.0, dtype), []  # the middle of the range
+    for iteration, z_now, value, _ in lbfgs(loss, z, max_iter):
+        z = z_now
+        trace.append({"iteration": iteration, "setting": float(setting_of(z)), "loss": value})
+        if value < 1e-10:
             break
     setting = float(setting_of(z))
+    statics = (kernel, parametrisation, p_max)
     x = jnp.asarray(setting, dtype)
-
-    hard = jax.jit(lambda x, batch: jnp.mean((peaks(x, batch) > t_crit).astype(dtype)))
-    smooth = jax.jit(lambda x: jnp.mean(jax.nn.sigmoid((peaks(x, base) - t_crit) / sharpness)))
     out = {
         "setting": setting,
-        "unit": unit,
+        "unit": "-" if parametrisation == "fraction" else "rad/s",
         "parametrisation": parametrisation,
         "target": target,
-        "smooth_exceedance": float(smooth(x)),
-        "exceedance": float(hard(x, base)),
+        "smooth_exceedance": float(_smooth_exceedance(*statics, x, base, t_crit, sharpness)),
+        "exceedance": float(_exceedance(*statics, x, base, t_crit)),
         "rows": len(ratio),
         "trace": pd.DataFrame(trace),
     }
     if check is not None:
         _, fresh = prepared(check)
-        out["check_exceedance"] = float(hard(x, fresh))
+        out["check_exceedance"] = float(_exceedance(*statics, x, fresh, t_crit))
         out["check_rows"] = int(fresh.landing.speed.shape[0])
     grid = np.linspace(0.0, x_max, curve_points)
-    out["curve"] = pd.DataFrame(
-        {"setting": grid, "exceedance": [float(hard(jnp.asarray(g, dtype), base)) for g in grid]}
-    )
+    curve = [float(_exceedance(*statics, jnp.asarray(g, dtype), base, t_crit)) for g in grid]
+    out["curve"] = pd.DataFrame({"setting": grid, "exceedance": curve})
     return out
+
+
+def _peaks(kernel, parametrisation: str, p_max: float, x, batch):
+    """The landings' peak temperatures with every one pre-spun to the setting ``x``."""
+    if parametrisation == "fraction":
+        prespin = jnp.full_like(batch.landing.prespin, x)
+    else:
+        prespin = jnp.minimum(x * batch.tyre.radius / batch.landing.speed, p_max)
+    landing = dataclasses.replace(batch.landing, prespin=prespin)
+    return kernel(dataclasses.replace(batch, landing=landing))[0]["peak_temp_c"]
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _exceedance(kernel, parametrisation, p_max, x, batch, t_crit):
+    """The share of the landings whose peak at setting ``x`` exceeds ``t_crit`` (hard)."""
+    peaks = _peaks(kernel, parametrisation, p_max, x, batch)
+    return jnp.mean((peaks > t_crit).astype(x.dtype))
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _smooth_exceedance(kernel, parametrisation, p_max, x, batch, t_crit, sharpness):
+    """The smooth exceedance S(x) the design reaches its target with."""
+    peaks = _peaks(kernel, parametrisation, p_max, x, batch)
+    return jnp.mean(jax.nn.sigmoid((peaks - t_crit) / sharpness))

@@ -12,7 +12,9 @@ for rows with ``thermal.partition = contact`` unless set.
 
 from __future__ import annotations
 
+import difflib
 import tomllib
+import warnings
 from collections.abc import Iterable, Mapping
 from importlib import resources
 from pathlib import Path
@@ -21,7 +23,8 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from touchdown import thermal
+from touchdown import stability, thermal
+from touchdown.errors import ImplausibleInputWarning, InputError
 from touchdown.params import (
     CONTACT_THERMAL_EVERY,
     REGISTRY,
@@ -29,14 +32,13 @@ from touchdown.params import (
     SURFACE_DERIVED,
     SURFACE_SPEC,
     TRACED_NAMES,
+    Config,
+    Params,
     Spec,
     config_from_flat,
+    params_from_flat,
 )
 from touchdown.surfaces import SURFACES, surface_values
-
-
-class InputError(ValueError):
-    """Bad user input: the message names the parameter, the value and what is allowed."""
 
 
 def known_names() -> tuple[str, ...]:
@@ -47,8 +49,6 @@ def check_name(name: str, where: str = "") -> None:
     """Raise :class:`InputError` for an unknown parameter name, suggesting close ones."""
     if name in REGISTRY or name == "surface":
         return
-    import difflib
-
     close = difflib.get_close_matches(name, known_names(), n=3)
     hint = f" (did you mean {', '.join(close)}?)" if close else ""
     raise InputError(f"{where}unknown parameter {name!r}{hint}; see `docs/model.md` for the list")
@@ -218,8 +218,8 @@ def build_table(
         first_row: the number error messages give the first row (a block of a longer design).
 
     Returns:
-        DataFrame with one column per parameter name (traced, static and ``surface``) and a
-        boolean attribute ``table.attrs["set"]`` listing the names given explicitly.
+        DataFrame with one column per parameter name (traced, static and ``surface``); its
+        ``attrs["set"]`` lists the names given explicitly (the output tables show them).
     """
     rows, given = _rows(scenarios)
     for name in rows.columns:
@@ -270,8 +270,24 @@ def build_table(
     table = pd.DataFrame(columns, index=rows.index, copy=False)  # one block per column, no copy
     _check_grid(table, first_row)
     _check_burckhardt(table, first_row)
+    _warn_implausible(table, first_row)
     table.attrs["set"] = sorted(explicit | set(rows.columns))
+    table.attrs["resolved"] = True
     return table
+
+
+#: the columns of a resolved table
+TABLE_COLUMNS = frozenset(("surface",) + TRACED_NAMES + STATIC_NAMES)
+
+
+def is_resolved(scenarios: Any) -> bool:
+    """Whether ``scenarios`` is a table :func:`build_table` resolved (or a slice of one): every
+    parameter a column. Entry points take such a table as it is."""
+    return (
+        isinstance(scenarios, pd.DataFrame)
+        and bool(scenarios.attrs.get("resolved"))
+        and TABLE_COLUMNS <= set(scenarios.columns)
+    )
 
 
 def _plain(value: Any) -> Any:
@@ -313,8 +329,8 @@ def _bad_rows(spec: Spec | None, values: np.ndarray | pd.Series) -> np.ndarray:
 def _check_grid(table: pd.DataFrame, first_row: int) -> None:
     """Grid-level consistency that no single range can say: whole step counts, a grid deep
     enough for the reported temperature."""
-    for i, row in table[list(STATIC_NAMES)].drop_duplicates().iterrows():
-        config = config_from_flat(row.to_dict())
+    for config, index in static_groups(table):
+        i = int(index[0])
         n = config.t_end / config.dt_thermal
         if abs(n - round(n)) > 1e-6 * max(n, 1.0) or round(n) < 1:
             raise InputError(
@@ -336,6 +352,39 @@ def _check_grid(table: pd.DataFrame, first_row: int) -> None:
         )
 
 
+def warn_implausible(name: str, values, spec: Spec, first_row: int = 0) -> None:
+    """An :class:`ImplausibleInputWarning` where ``values`` (of parameter or option ``name``)
+    leave ``spec.plausible``: one warning for the name, its first such row and the count."""
+    low, high = spec.plausible
+    values = np.atleast_1d(np.asarray(values, dtype=float))
+    outside = (values < low) | (values > high)
+    if not outside.any():
+        return
+    i = int(np.flatnonzero(outside)[0])
+    unit = f" {spec.unit}" if spec.unit and spec.unit != "-" else ""
+    rows = f" (row {first_row + i}; {int(outside.sum())} of {values.size} rows)"
+    hint = f": {spec.hint}" if spec.hint else ""
+    warnings.warn(
+        f"{name} = {values[i]:g}{unit}{rows if values.size > 1 else ''} is outside the "
+        f"plausible range {spec.plausible_text()} of aircraft touchdowns{hint}",
+        ImplausibleInputWarning,
+        stacklevel=3,
+    )
+
+
+def _warn_implausible(table: pd.DataFrame, first_row: int) -> None:
+    """Warn of values inside their allowed range but outside any aircraft's envelope (not on a
+    rig's rows: a laboratory slide has its own speeds and no sink rate)."""
+    touchdowns = (table["rig.mode"] != "on").to_numpy()
+    if not touchdowns.any():
+        return
+    rows = np.flatnonzero(touchdowns)
+    for name, (_, _, spec) in REGISTRY.items():
+        if spec.plausible is not None:
+            values = table[name].to_numpy()[rows]
+            warn_implausible(name, values, spec, first_row + int(rows[0]) if rows.size else 0)
+
+
 def _check_burckhardt(table: pd.DataFrame, first_row: int) -> None:
     """Burckhardt's mu is concave in lambda and 0 at lambda = 0, so it is >= 0 on [0, 1] exactly
     when it is at full slip: C1 (1 - exp(-C2)) >= C3. Below, friction would drive the slip."""
@@ -350,145 +399,61 @@ def _check_burckhardt(table: pd.DataFrame, first_row: int) -> None:
         )
 
 
-def thermal_step_limit(table: pd.DataFrame) -> np.ndarray:
-    """Largest stable thermal step [s] of each row (see :func:`thermal.stable_thermal_step`)."""
-    limits = np.empty(len(table))
-    for _, group in table.groupby(["numerics.n_z", "numerics.depth", "numerics.dz0"]):
-        n_z, depth, dz0 = group.iloc[0][["numerics.n_z", "numerics.depth", "numerics.dz0"]]
-        cells = thermal.depth_cells(int(n_z), float(depth), float(dz0))
-        limits[group.index.to_numpy()] = thermal.stable_thermal_step(
-            cells,
-            group["thermal.tread_conductivity"].to_numpy(),
-            group["thermal.tread_density"].to_numpy(),
-            group["thermal.tread_specific_heat"].to_numpy(),
-            group["thermal.h_air"].to_numpy(),
-        )
-    return limits
+def table_params(table: pd.DataFrame) -> Params:
+    """The traced columns of a resolved table as a ``Params`` of float64 host arrays, shape
+    ``(rows,)`` (:func:`touchdown.batch.params_batch` puts them on a device in a dtype)."""
+    return params_from_flat({name: table[name].to_numpy(dtype=float) for name in TRACED_NAMES})
 
 
-def _strut_linearised(table: pd.DataFrame) -> tuple[np.ndarray, np.ndarray]:
-    """(stiffness [N/m], damping [N s/m]) of the strut for the step checks: the linear strut's
-    own; the polytropic strut's top-out stop plus its gas spring at full extension, and its
-    orifice as the damping 2 c_q |s'| at a strut speed of the sink rate (at least 1 m/s)."""
-    t = table
-    gas = (
-        t["gear.strut_polytropic_index"] * t["gear.strut_preload_pressure"]
-        * t["gear.strut_area"] ** 2 / t["gear.strut_gas_volume"]
-    ).to_numpy()  # fmt: skip
-    stop = t["gear.strut_stop_stiffness"].to_numpy()
-    orifice = 2.0 * t["gear.strut_orifice_damping"].to_numpy() * np.maximum(t["sink_rate"], 1.0)
-    polytropic = (t["gear.strut_model"] == "polytropic").to_numpy()
-    stiffness = np.where(polytropic, stop + gas, t["gear.strut_stiffness"].to_numpy())
-    return stiffness, np.where(polytropic, orifice, t["gear.strut_damping"].to_numpy())
+def static_groups(table: pd.DataFrame) -> list[tuple[Config, np.ndarray]]:
+    """The rows of a resolved table grouped by their static configuration: ``(Config, table
+    positions)`` per group, groups in the order of their first row, positions ascending."""
+    groups = table.groupby(list(STATIC_NAMES), sort=False, dropna=False).indices
+    ordered = sorted(groups.values(), key=lambda index: index[0])
+    return [(config_of(table, index[0]), np.asarray(index)) for index in ordered]
 
 
-def _gear_step_radius(table: pd.DataFrame, dt: np.ndarray) -> np.ndarray:
-    """Spectral radius of one symplectic Euler gear step of length ``dt`` (MODEL.md section 4),
-    linearised with the tyre on the ground: (x, v) -> A (x, v) with
-    A = [[I - h^2 B, h (I - h D)], [-h B, I - h D]], B and D the stiffness and damping matrices
-    over the masses (the strut: :func:`_strut_linearised`)."""
-    t = table
-    k_s, c_s = _strut_linearised(t)
-    k_t, c_t = t["tyre.vertical_stiffness"].to_numpy(), t["tyre.vertical_damping"].to_numpy()
-    per_mass = np.stack([1.0 / t["mass"].to_numpy(), 1.0 / t["gear.wheel_mass"].to_numpy()], 1)
-
-    def over_mass(strut, tyre):  # (rows, 2, 2), body then axle: M^-1 [[s, -s], [-s, s + t]]
-        matrix = np.stack([np.stack([strut, -strut], 1), np.stack([-strut, strut + tyre], 1)], 1)
-        return matrix * per_mass[:, :, None]
-
-    h, eye = np.asarray(dt, dtype=float)[:, None, None], np.eye(2)
-    b, d = over_mass(k_s, k_t), over_mass(c_s, c_t)
-    step = np.concatenate(
-        [
-            np.concatenate([eye - h * h * b, h * (eye - h * d)], 2),
-            np.concatenate([-h * b, eye - h * d], 2),
-        ],
-        1,
-    )
-    return np.abs(np.linalg.eigvals(step)).max(axis=1)
+def config_of(table: pd.DataFrame, row: int = 0) -> Config:
+    """The static :class:`Config` of one row (a table position) of a resolved table."""
+    return config_from_flat(table.iloc[row][list(STATIC_NAMES)].to_dict())
 
 
-def _oscillator_step_limit(w2: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """Largest symplectic Euler step [s] for x'' = -w2 x - g x': h^2 w2 + 2 h g < 4."""
-    return 4.0 / (g + np.sqrt(g * g + 4.0 * w2))
-
-
-def _sidewall_step_limit(table: pd.DataFrame) -> np.ndarray:
-    """The ring's torsional mode (twist, I_eff = I_ring I_rim / I); inf for the rigid wheel."""
-    inertia, rim = table["tyre.inertia"].to_numpy(), table["tyre.rim_inertia_fraction"].to_numpy()
-    effective = inertia * rim * (1.0 - rim)
-    limit = _oscillator_step_limit(
-        table["tyre.sidewall_stiffness"].to_numpy() / effective,
-        table["tyre.sidewall_damping"].to_numpy() / effective,
-    )
-    return np.where((table["tyre.wheel_model"] == "ring").to_numpy(), limit, np.inf)
-
-
-def mechanically_unstable(table: pd.DataFrame) -> np.ndarray:
-    """Rows whose mechanical step numerics.dt makes the explicit gear or sidewall step amplify
-    (never a rig row: it has no gear). The eigenvalues are computed only where a cheap bound
-    (Gershgorin on the two masses, each mode's oscillator limit) leaves doubt."""
-    dt = table["numerics.dt"].to_numpy()
-    rig = (table["rig.mode"] == "on").to_numpy()
-    unstable = ~rig & (dt > _sidewall_step_limit(table))
-    m, body = table["gear.wheel_mass"].to_numpy(), table["mass"].to_numpy()
-    (k, c), cross = _strut_linearised(table), 1.0 / np.sqrt(m * body)
-    k_t, c_t = (
-        table["tyre.vertical_stiffness"].to_numpy(),
-        table["tyre.vertical_damping"].to_numpy(),
-    )
-    bound = _oscillator_step_limit(
-        np.maximum((k + k_t) / m + k * cross, k / body + k * cross),
-        np.maximum((c + c_t) / m + c * cross, c / body + c * cross),
-    )
-    doubt = np.flatnonzero(~rig & ~unstable & (dt > 0.5 * bound))
-    if doubt.size:
-        rows = table.iloc[doubt].reset_index(drop=True)
-        unstable[doubt] = _gear_step_radius(rows, dt[doubt]) > 1.0 + 1e-9
-    return unstable
-
-
-def mechanical_step_limit(row: pd.DataFrame) -> float:
-    """Largest stable numerics.dt [s] of a one-row table (bisection on the gear step's spectral
-    radius, and the sidewall limit)."""
-    low, high = 0.0, float(row["numerics.dt"].iloc[0])
-    for _ in range(60):  # an unstable high end
-        if _gear_step_radius(row, np.array([high]))[0] > 1.0 + 1e-9:
-            break
-        low, high = high, 2.0 * high
-    for _ in range(50):
-        mid = 0.5 * (low + high)
-        low, high = (
-            (mid, high) if _gear_step_radius(row, np.array([mid]))[0] <= 1.0 + 1e-9 else (low, mid)
-        )
-    return min(low, float(_sidewall_step_limit(row)[0]))
+def single_config(table: pd.DataFrame, who: str) -> Config:
+    """The one static configuration that every row of ``table`` shares; :class:`InputError`
+    naming ``who`` where the rows differ in one (e.g. a fit over rows compiled together)."""
+    groups = static_groups(table)
+    if len(groups) > 1:
+        raise InputError(f"{who}: every row must share the static options")
+    return groups[0][0]
 
 
 def unstable_rows(table: pd.DataFrame) -> np.ndarray:
-    """Boolean mask of rows whose thermal or mechanical step exceeds its explicit stability
-    limit (:func:`thermal_step_limit`, :func:`mechanically_unstable`)."""
-    step = table["numerics.dt"].to_numpy() * table["numerics.thermal_every"].to_numpy()
-    return (step > thermal_step_limit(table) * (1 + 1e-12)) | mechanically_unstable(table)
+    """Boolean mask of the rows whose thermal or mechanical step exceeds its explicit stability
+    limit (:func:`touchdown.stability.unstable`, per static configuration)."""
+    mask = np.zeros(len(table), bool)
+    for config, index in static_groups(table):
+        mask[index] = stability.unstable(table_params(table.iloc[index]), config)
+    return mask
 
 
 def stability_error(table: pd.DataFrame, mask: np.ndarray) -> str:
+    """The message refusing a table with unstable rows: the first one, its step, the limit."""
     i = int(np.flatnonzero(mask)[0])
     row = table.iloc[i]
     affected = f"({int(mask.sum())} of {len(mask)} rows affected)"
-    one = table.iloc[[i]].reset_index(drop=True)
-    if mechanically_unstable(one)[0]:
+    params, config = table_params(table.iloc[[i]]), config_of(table, i)
+    if stability.mechanically_unstable(params, config)[0]:
+        limit = stability.mechanical_step_limit(params, config)[0]
         return (
             f"row {i}: mechanical step numerics.dt = {row['numerics.dt']:g} s is unstable for the "
             f"gear (gear.wheel_mass = {row['gear.wheel_mass']:g} kg, tyre.vertical_stiffness = "
             f"{row['tyre.vertical_stiffness']:g} N/m, the strut's stiffness and damping, the "
-            f"sidewall's for a ring wheel): must be <= {mechanical_step_limit(one):.4g} s "
-            f"{affected}"
+            f"sidewall's for a ring wheel): must be <= {limit:.4g} s {affected}"
         )
-    limit = thermal_step_limit(one)[0]
-    step = row["numerics.dt"] * row["numerics.thermal_every"]
+    limit = stability.thermal_step_limit(params, config)[0]
     return (
-        f"row {i}: thermal step numerics.dt * numerics.thermal_every = {step:g} s is unstable for "
-        f"the tread grid (numerics.n_z = {int(row['numerics.n_z'])}, numerics.dz0 = "
-        f"{row['numerics.dz0']:g} m, numerics.depth = {row['numerics.depth']:g} m): must be <= "
-        f"{limit:.4g} s {affected}"
+        f"row {i}: thermal step numerics.dt * numerics.thermal_every = {config.dt_thermal:g} s is "
+        f"unstable for the tread grid (numerics.n_z = {config.n_z}, numerics.dz0 = "
+        f"{config.dz0:g} m, numerics.depth = {config.depth:g} m): must be <= {limit:.4g} s "
+        f"{affected}"
     )

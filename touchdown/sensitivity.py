@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from touchdown.scenarios import InputError
+from touchdown.errors import InputError
 from touchdown.simulate import METRICS
 from touchdown.sweep import SweepSpec, dotted, read_dataset, run_sweep
 

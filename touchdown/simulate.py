@@ -1,5 +1,5 @@
-"""One touchdown as a fixed-length scan: gear, spin, heat, wear, and the metrics of MODEL.md
-section 10.
+"""One touchdown as a fixed-length scan: gear, spin, heat, wear, and the metrics of
+docs/model.md §10.
 
 Data flow: ``Params`` -> initial ``State`` -> ``thermal_every`` mechanical steps (inner scan)
 -> one tread-stencil step (outer scan, checkpointed in blocks) -> metrics. Everything here is for a
@@ -17,21 +17,18 @@ from jax import lax
 
 from touchdown import thermal, wear
 from touchdown._smooth import safe_divide
+from touchdown.errors import InputError
 from touchdown.friction import force_per_load, scaled, spin_step, temperature_factor
 from touchdown.gear import GearState, gear_step, initial_gear_state, tyre_load
 from touchdown.params import Config, Params
-from touchdown.scenarios import InputError
+from touchdown.status import Status
 from touchdown.tyre import band_width, contact_patch, rolling_radius
 
-#: slip-ratio thresholds of the skid metrics (MODEL.md section 10)
+#: slip-ratio thresholds of the skid metrics (docs/model.md §10)
 FULL_SKID_SLIP = 0.95
 SETTLED_SLIP = 0.02
 
-#: status codes of the kernel; the host maps them to names
-STATUS_NAMES = ("ok", "unstable", "nan", "not_settled")
-OK, UNSTABLE, NAN, NOT_SETTLED = range(4)
-
-#: metrics of MODEL.md section 10 (numeric part), in output order
+#: metrics of docs/model.md §10 (numeric part), in output order
 METRICS = (
     "peak_temp_c",
     "peak_surface_temp_c",
@@ -509,6 +506,8 @@ def _metrics(state: State, params: Params, config: Config, cells) -> dict:
     finite = jnp.isfinite(state.omega) & jnp.all(jnp.isfinite(state.temperature))
     finite &= jnp.isfinite(m["friction_energy"]) & jnp.isfinite(h["wear"])
     # a rig holds its slip by design: "not settled" is a touchdown's failure only
-    status = jnp.where(finite, jnp.where(settled | rig, OK, NOT_SETTLED), NAN)
+    status = jnp.where(
+        finite, jnp.where(settled | rig, int(Status.OK), int(Status.NOT_SETTLED)), int(Status.NAN)
+    )
     out["status"] = status.astype(jnp.int32)
     return out

@@ -1,4 +1,4 @@
-"""Named runway surfaces: Burckhardt friction constants and runway material (MODEL.md section 7).
+"""Named runway surfaces: Burckhardt friction constants and runway material (docs/model.md §7).
 
 C1-C3 are Burckhardt's fits (the dry-asphalt triple is what the thesis calls "dry concrete"); the
 speed-decay constant C4 was fitted to car tyres and defaults to 0 for aircraft (NASA TR R-20 shows
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from types import MappingProxyType
 
-#: material -> (conductivity W/(m K), density kg/m^3, specific heat J/(kg K)), MODEL.md section 3
+#: material -> (conductivity W/(m K), density kg/m^3, specific heat J/(kg K)), docs/model.md §3
 RUNWAY_MATERIALS = MappingProxyType(
     {
         "concrete": (1.4, 2300.0, 880.0),

@@ -30,21 +30,28 @@ import hashlib
 import json
 import math
 import os
-import sys
 import time
 import tomllib
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import jax
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
 
-from touchdown.batch import PRECISIONS, history_rows, resolve_dtype, results_frame, run_table
+from touchdown._progress import progress_bar
+from touchdown._version import __version__
+from touchdown.batch import SimulateJob, history_rows
+from touchdown.errors import InputError
+from touchdown.options import CHUNK_SIZE, RunOptions, run_options
 from touchdown.params import REGISTRY
-from touchdown.scenarios import InputError, build_table, check_name, unstable_rows
+from touchdown.runtime import PRECISIONS, device_kind
+from touchdown.scenarios import build_table, check_name, unstable_rows
 
 TOP_KEYS = {
     "name",
@@ -86,7 +93,7 @@ class SweepSpec:
     fixed: dict[str, Any] = field(default_factory=dict)
     blocks: tuple[pd.DataFrame, ...] = ()
     precision: str = "float32"
-    chunk_size: int = 1024
+    chunk_size: int = CHUNK_SIZE
 
     @property
     def hash(self) -> str:
@@ -131,7 +138,7 @@ def load_spec(path: str | Path | None = None) -> SweepSpec:
         raise InputError(
             f"{where}precision = {precision!r}: must be one of {', '.join(PRECISIONS)}"
         )
-    chunk_size = data.get("chunk_size", 1024)
+    chunk_size = data.get("chunk_size", CHUNK_SIZE)
     if not isinstance(chunk_size, int) or isinstance(chunk_size, bool) or chunk_size < 1:
         raise InputError(f"{where}chunk_size = {chunk_size!r}: must be an integer >= 1")
     fixed = dotted(_table(data, "fixed", where), f"{where}fixed: ") if "fixed" in data else {}
@@ -386,70 +393,66 @@ def parse_shard(text: str | None) -> tuple[int, int]:
     return index, count
 
 
-def _device_kind(devices: int | None) -> str:
-    from touchdown.batch import local_devices
-
-    used = local_devices(devices)
-    return f"{len(used)} x {used[0].device_kind}"
-
-
-def _progress(done: int, total: int, started: float, quiet: bool) -> None:
-    if quiet or not sys.stderr.isatty():
-        return
-    elapsed = time.perf_counter() - started
-    rate = done / elapsed if elapsed > 0 else 0.0
-    eta = (total - done) / rate if rate > 0 else float("nan")
-    width = 30
-    filled = int(width * done / max(total, 1))
-    sys.stderr.write(
-        f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{total} rows "
-        f"{rate:.0f} rows/s ETA {eta:.0f} s"
+def sweep_options(spec: SweepSpec, options: RunOptions | None = None, **run: Any) -> RunOptions:
+    """The run options of a sweep: the caller's, with the spec's precision and chunk size where
+    the caller left them None, and the spec's ``[fixed]`` values as the overrides (a sweep
+    sets every row's values in its file)."""
+    options = run_options(options, **run)
+    if options.overrides:
+        raise InputError("a sweep's fixed values belong in its [fixed] block, not in overrides")
+    return options.replace(
+        precision=options.precision or spec.precision,
+        chunk_size=options.chunk_size or spec.chunk_size,
+        overrides=spec.fixed,
     )
-    if done >= total:
-        sys.stderr.write("\n")
-    sys.stderr.flush()
 
 
 def run_sweep(
     spec: SweepSpec,
     out: str | Path,
     *,
+    job: Callable[[pd.DataFrame, RunOptions], pd.DataFrame] | None = None,
     resume: bool = False,
     shard: tuple[int, int] = (0, 1),
-    chunk_size: int | None = None,
-    precision: str | None = None,
-    preset: str = "default",
-    params: str | Path | None = None,
     csv: bool = False,
     quiet: bool = False,
-    devices: int | None = None,
     history: tuple[int, ...] = (),
-    evaluate=None,
-    kind: str = "simulate",
+    options: RunOptions | None = None,
+    **run: Any,
 ) -> dict[str, Any]:
     """Run a sweep into ``out``; returns the manifest (also written as ``_manifest.json``).
 
-    Each chunk is split over ``devices`` local devices (None: all); the split does not change
-    the numbers, so it is not part of the run hash that ``resume`` checks. Rows whose thermal
-    step is unstable are written with status ``unstable`` without running; rows that fail (NaN)
-    carry status ``nan``; the sweep always continues. ``history`` case ids also get their time
-    histories in ``out/_history/case-NNNNNN.parquet`` (see :func:`read_history`).
+    Args:
+        spec: the parsed sweep file (:func:`load_spec`).
+        out: the dataset folder.
+        job: what each chunk runs: ``job(table, options) -> DataFrame`` with a ``kind`` naming it
+            in the run hash and metadata (default :class:`touchdown.batch.SimulateJob`; the
+            minimum pre-spin's :class:`touchdown.prespin.MinPrespin`, the approach's
+            :class:`touchdown.approach.TurbineJob`). It may return several rows per case (one
+            per pre-spin mode), in blocks of the chunk's rows.
+        resume: run only the chunks whose part is missing (refused if ``out`` holds parts of
+            another run).
+        shard: (I, N): run the chunks k with k % N == I only.
+        csv: also write ``out/_all.csv``.
+        quiet: no progress bar (there is none when stderr is not a terminal).
+        history: case ids whose time histories also go to ``out/_history/case-NNNNNN.parquet``
+            (see :func:`read_history`).
+        options: a :class:`~touchdown.RunOptions` (or its fields as keywords); its precision
+            and chunk size default to the spec's, and the spec's ``[fixed]`` are its overrides.
 
-    ``evaluate(chunk, skip, dtype)`` -> DataFrame replaces the simulation of a chunk (e.g. the
-    minimum pre-spin solver); ``kind`` names it in the run hash and the metadata.
+    Each chunk is split over ``options.devices`` local devices; the split moves numbers by
+    rounding alone, so it is not part of the run hash that ``resume`` checks. Rows past a
+    stability limit are written with status ``unstable`` without running; rows that fail carry
+    their status; the sweep always continues.
     """
-    import jax
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
-    from touchdown import __version__
-
-    precision = precision or spec.precision
-    chunk_size = chunk_size or spec.chunk_size
-    dtype = resolve_dtype(precision)
-    device = _device_kind(devices)  # checks `devices` before any work
+    job = SimulateJob() if job is None else job
+    options = sweep_options(spec, options, **run)
+    chunk_size, precision = options.rows_per_chunk, options.precision
+    dtype = options.dtype
+    device = device_kind(options.devices)  # checks `devices` before any work
     design = spec.design()
-    tables = _DesignTables(design, chunk_size, preset=preset, params=params, overrides=spec.fixed)
+    tables = _DesignTables(design, chunk_size, preset=options.preset, params=options.params,
+                           overrides=spec.fixed)  # fmt: skip
     tables.check()
     for case in history:
         if isinstance(case, bool) or not isinstance(case, (int, np.integer)):
@@ -458,12 +461,9 @@ def run_sweep(
             raise InputError(
                 f"--history: case id {case} is not in the sweep: must be in [0, {len(design) - 1}]"
             )
-    run_hash = hashlib.sha256(
-        json.dumps(
-            [spec.hash, precision, chunk_size, preset, _params_text(params), kind],
-            sort_keys=True,
-        ).encode()
-    ).hexdigest()
+    settings = [spec.hash, precision, chunk_size, options.preset, _params_text(options.params),
+                job.kind]  # fmt: skip
+    run_hash = hashlib.sha256(json.dumps(settings, sort_keys=True).encode()).hexdigest()
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     n_chunks = math.ceil(len(design) / chunk_size)
@@ -485,67 +485,38 @@ def run_sweep(
         )
     todo = [k for k in mine if f"part-{k:05d}.parquet" not in existing]
     base = {k: _json_safe(v) for k, v in tables.rows(slice(0, 1)).iloc[0].items()}
+    meta = {
+        "touchdown.version": __version__,
+        "touchdown.spec_name": spec.name,
+        "touchdown.spec_description": spec.description,
+        "touchdown.spec_text": spec.text,
+        "touchdown.spec_hash": spec.hash,
+        "touchdown.run_hash": run_hash,
+        "touchdown.kind": job.kind,
+        "touchdown.params": json.dumps(base),
+        "touchdown.preset": options.preset,
+        "touchdown.precision": precision,
+        "touchdown.chunk_size": str(chunk_size),
+        "touchdown.jax_version": jax.__version__,
+        "touchdown.device": device,
+    }
     started = time.perf_counter()
     done_rows = sum(
         min(chunk_size, len(design) - k * chunk_size) for k in set(mine).difference(todo)
     )
     total_rows = sum(min(chunk_size, len(design) - k * chunk_size) for k in mine)
-    _progress(done_rows, total_rows, started, quiet)
     ran = 0
-    for k in todo:
-        rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
-        chunk = tables.rows(rows)
-        skip = unstable_rows(chunk)
-        if evaluate is None:
-            results = run_table(
-                chunk, dtype=dtype, chunk_size=chunk_size, skip=skip, devices=devices
-            )
-            frame = results_frame(chunk, results)
-        else:
-            frame = evaluate(chunk, skip, dtype)
-        # an evaluator may return several rows per case (e.g. one per pre-spin mode), in blocks
-        repeat = len(frame) // (rows.stop - rows.start)
-        ids = np.arange(rows.start, rows.stop, dtype=np.int64)
-        frame.insert(0, "case_id", np.tile(ids, repeat))
-        for label in LABELS:
-            if label in design.columns:
-                frame.insert(1, label, np.tile(design[label].iloc[rows].to_numpy(), repeat))
-        arrow = pa.Table.from_pandas(frame, preserve_index=False)
-        meta = {
-            "touchdown.version": __version__,
-            "touchdown.spec_name": spec.name,
-            "touchdown.spec_description": spec.description,
-            "touchdown.spec_text": spec.text,
-            "touchdown.spec_hash": spec.hash,
-            "touchdown.run_hash": run_hash,
-            "touchdown.kind": kind,
-            "touchdown.params": json.dumps(base),
-            "touchdown.preset": preset,
-            "touchdown.precision": precision,
-            "touchdown.jax_version": jax.__version__,
-            "touchdown.device": device,
-            "touchdown.case_id_range": f"{rows.start},{rows.stop}",
-        }
-        arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
-        final = out / f"part-{k:05d}.parquet"
-        temporary = out / f".{final.name}.tmp"
-        pq.write_table(arrow, temporary)
-        os.replace(temporary, final)  # atomic: a part is either whole or absent
-        ran += rows.stop - rows.start
-        done_rows += rows.stop - rows.start
-        _progress(done_rows, total_rows, started, quiet)
-    histories = _write_histories(
-        out,
-        tables,
-        history,
-        dtype,
-        base_meta={
-            "touchdown.version": __version__,
-            "touchdown.spec_hash": spec.hash,
-            "touchdown.run_hash": run_hash,
-            "touchdown.precision": precision,
-        },
-    )
+    with progress_bar(total_rows, "rows", quiet, initial=done_rows) as bar:
+        for k in todo:
+            rows = slice(k * chunk_size, min((k + 1) * chunk_size, len(design)))
+            frame = job(tables.rows(rows), options)
+            part_meta = {**meta, "touchdown.case_id_range": f"{rows.start},{rows.stop}"}
+            _write_part(out / f"part-{k:05d}.parquet", frame, design, rows, part_meta)
+            ran += rows.stop - rows.start
+            bar.update(rows.stop - rows.start)
+    history_meta = ("touchdown.version", "touchdown.spec_hash", "touchdown.run_hash",
+                    "touchdown.precision")  # fmt: skip
+    histories = _write_histories(out, tables, history, dtype, {k: meta[k] for k in history_meta})
     wall = time.perf_counter() - started
     dataset = read_dataset(out)
     manifest = {
@@ -553,11 +524,13 @@ def run_sweep(
         "description": spec.description,
         "spec_hash": spec.hash,
         "run_hash": run_hash,
+        "kind": job.kind,
         "rows": int(len(design)),
         "rows_written": int(len(dataset)),
         "rows_ok": int(dataset["ok"].sum()),
         "rows_failed": int((~dataset["ok"]).sum()),
         "chunks": n_chunks,
+        "chunk_size": chunk_size,
         "shard": f"{shard[0]}/{shard[1]}",
         "rows_run_now": int(ran),
         "wall_s": round(wall, 3),
@@ -570,6 +543,24 @@ def run_sweep(
     if csv:
         dataset.to_csv(out / CSV_NAME, index=False)
     return manifest
+
+
+def _write_part(final: Path, frame: pd.DataFrame, design: pd.DataFrame, rows: slice,
+                meta: dict[str, str]) -> None:  # fmt: skip
+    """One chunk's rows as a parquet part, with its case ids and labels and the run's metadata,
+    written under a hidden name and renamed into place: a part is either whole or absent."""
+    # a job may return several rows per case (e.g. one per pre-spin mode), in blocks
+    repeat = len(frame) // (rows.stop - rows.start)
+    ids = np.arange(rows.start, rows.stop, dtype=np.int64)
+    frame.insert(0, "case_id", np.tile(ids, repeat))
+    for label in LABELS:
+        if label in design.columns:
+            frame.insert(1, label, np.tile(design[label].iloc[rows].to_numpy(), repeat))
+    arrow = pa.Table.from_pandas(frame, preserve_index=False)
+    arrow = arrow.replace_schema_metadata({**(arrow.schema.metadata or {}), **meta})
+    temporary = final.with_name(f".{final.name}.tmp")
+    pq.write_table(arrow, temporary)
+    os.replace(temporary, final)
 
 
 class _DesignTables:
@@ -604,9 +595,6 @@ class _DesignTables:
 
 def _write_histories(out, tables, cases, dtype, base_meta) -> dict[str, str]:
     """Write the time histories of ``cases``; returns case id -> file name or why not."""
-    import pyarrow as pa
-    import pyarrow.parquet as pq
-
     written = {}
     folder = Path(out) / HISTORY_DIR
     for case in sorted(set(int(c) for c in cases)):
@@ -637,8 +625,6 @@ def _write_histories(out, tables, cases, dtype, base_meta) -> dict[str, str]:
 def read_history(path: str | Path) -> dict[str, np.ndarray]:
     """A history file written by ``--history`` as arrays with a leading time axis (fields get back
     their ``(time, n_theta)`` or ``(time, n_theta, n_z)`` shape)."""
-    import pyarrow.parquet as pq
-
     arrow = pq.read_table(path)
     meta = {k.decode(): v.decode() for k, v in (arrow.schema.metadata or {}).items()}
     out = {}

@@ -1,5 +1,5 @@
 """Tread temperature: a graded depth grid attached to the tread, the explicit finite-volume
-stencil, heat partition with the runway, and the reported temperature (MODEL.md section 8).
+stencil, heat partition with the runway, and the reported temperature (docs/model.md §8).
 
 The grid has ``n_theta`` columns around the circumference (each an arc R dtheta long and a strip
 ``b`` wide) and ``n_z`` cells in depth, graded geometrically from ``dz0`` at the surface to
@@ -46,25 +46,6 @@ def depth_cells(n_z: int, depth: float, dz0: float) -> np.ndarray:
     ratio = 0.5 * (lo + hi)
     cells = dz0 * ratio ** np.arange(n_z)
     return cells * (depth / cells.sum())
-
-
-def stable_thermal_step(cells: np.ndarray, conductivity, density, specific_heat, h_air):
-    """Largest explicit thermal step [s] that keeps the stencil monotone, per row.
-
-    The explicit update of cell i is a convex combination of old values when
-    dt <= C_i / (sum of the conductances around i) (C_i = rho c dz_i per unit area); the surface
-    cell adds the air-convection conductance. The runway contact conductance of the `contact`
-    partition is treated implicitly and does not enter. Arguments broadcast over rows.
-    """
-    conductivity = np.asarray(conductivity, dtype=float)[..., None]
-    capacity = np.asarray(density, dtype=float)[..., None] * np.asarray(specific_heat)[..., None]
-    capacity = capacity * cells
-    link = conductivity / (0.5 * (cells[:-1] + cells[1:]))
-    around = np.zeros(np.broadcast_shapes(link.shape[:-1] + (cells.size,)))
-    around[..., :-1] += link
-    around[..., 1:] += link
-    around[..., 0] += np.asarray(h_air, dtype=float)
-    return np.min(capacity / around, axis=-1)
 
 
 # --- patch and column geometry -----------------------------------------------------------------

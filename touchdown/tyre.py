@@ -1,13 +1,11 @@
-"""Tyre geometry: rolling radius and contact patch (MODEL.md section 5)."""
+"""Tyre geometry: rolling radius and contact patch (docs/model.md §5)."""
 
 from __future__ import annotations
 
 import jax.numpy as jnp
 
 from touchdown._smooth import safe_sqrt
-from touchdown.params import Config, Params
-
-G = 9.81  # gravitational acceleration [m/s^2]
+from touchdown.params import GRAVITY, Config, Params
 
 
 def rolling_radius(deflection, params: Params, config: Config):
@@ -39,7 +37,7 @@ def contact_patch(load, params: Params):
 def static_load(params: Params):
     """Vertical tyre load at rest [N]: (m (1 - lift) + m_w) g."""
     mass = params.landing.mass * (1.0 - params.gear.lift_fraction) + params.gear.wheel_mass
-    return mass * G
+    return mass * GRAVITY
 
 
 def band_width(params: Params):

@@ -1,4 +1,4 @@
-"""Archard wear with temperature-dependent hardness (MODEL.md section 9).
+"""Archard wear with temperature-dependent hardness (docs/model.md §9).
 
     dW/dt = rho K_e F_R |v_s| / H(T_hot)   [kg/s]
 

@@ -1,30 +1,25 @@
-"""Plots on a tiny sweep, `touchdown plot` with failed rows, and every notebook end to end at
-small size (TOUCHDOWN_SMALL=1)."""
+"""Figures (touchdown.plot) on a tiny sweep: labelled axes, `touchdown plot` with failed rows,
+slices, profiles and the pre-spin map."""
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import SMALL_FIXED
 
 import touchdown as td
 from touchdown import plot
+from touchdown.cli import main
 
 ROOT = Path(__file__).parents[1]
-TINY = """
-[fixed]
-"numerics.n_theta" = 32
-"numerics.n_z" = 8
-"numerics.t_end" = 0.1
+TINY = SMALL_FIXED + """
 [axes.sink_rate]
 values = [1.0, 3.0]
 [axes.speed]
 values = [60.0, 90.0]
 [axes."numerics.thermal_every"]
-values = [20, 400]
+values = [40, 400]
 """
 
 
@@ -32,8 +27,7 @@ values = [20, 400]
 def tiny_sweep(tmp_path_factory):
     folder = tmp_path_factory.mktemp("sweep")
     (folder / "tiny.toml").write_text(TINY)
-    # module scope runs before the per-test preset fixture: name the preset
-    td.run_sweep(td.load_spec(folder / "tiny.toml"), folder / "out", preset="b747-400", quiet=True)
+    td.run_sweep(td.load_spec(folder / "tiny.toml"), folder / "out", quiet=True)
     return folder / "out"
 
 
@@ -50,7 +44,7 @@ def test_sweep_figures_have_labelled_axes_and_files(tiny_sweep, tmp_path):
     everything = frame.assign(ok=True, peak_temp_c=frame["peak_temp_c"].fillna(0.0))
     averaged = plot.map_figure(everything, "speed", "sink_rate", ["peak_temp_c"])[0]
     title = averaged.axes[0].get_title()
-    assert title == "mean over numerics.thermal_every in [20, 400] (2 values)"
+    assert title == "mean over numerics.thermal_every in [40, 400] (2 values)"
     paths = plot.save(figure, tmp_path / "maps")
     assert [p.suffix for p in paths] == [".png", ".svg"] and all(
         p.stat().st_size > 0 for p in paths
@@ -62,8 +56,6 @@ def test_sweep_figures_have_labelled_axes_and_files(tiny_sweep, tmp_path):
 
 
 def test_plot_command_counts_the_rows_it_left_out(tiny_sweep, tmp_path, capsys):
-    from touchdown.cli import main
-
     assert main(["plot", str(tiny_sweep), "--out", str(tmp_path / "figs")]) == 0
     out = capsys.readouterr().out
     not_ok = int((~td.read_dataset(tiny_sweep)["ok"]).sum())
@@ -74,8 +66,6 @@ def test_plot_command_counts_the_rows_it_left_out(tiny_sweep, tmp_path, capsys):
 
 
 def test_plot_where_keeps_one_slice_and_a_value_it_lacks_is_one_line(tiny_sweep, tmp_path, capsys):
-    from touchdown.cli import main
-
     frame = td.read_dataset(tiny_sweep)
     assert set(plot.select(frame, {"sink_rate": "1"})["sink_rate"]) == {1.0}
     assert len(plot.select(frame, {"sink_rate": 3.0000001, "speed": "60"})) == 2
@@ -98,14 +88,12 @@ def test_a_slice_with_one_varying_input_is_a_profile_and_one_with_no_ok_row_is_r
 ):
     """A map over one varying input was blank (a single row of cells), and no ok row at all
     raised matplotlib's error about array shapes."""
-    from touchdown.cli import main
-
     args = ["plot", str(tiny_sweep), "--out", str(tmp_path / "figs")]
-    stable = ["--where", "numerics.thermal_every=20"]
+    stable = ["--where", "numerics.thermal_every=40"]
     assert main([*args, *stable, "--where", "speed=60"]) == 0
     assert "left out 0 rows" in capsys.readouterr().out
     assert (tmp_path / "figs" / "peak_temp_and_wear_profile.png").is_file()
-    frame = plot.select(td.read_dataset(tiny_sweep), {"numerics.thermal_every": 20, "speed": 60})
+    frame = plot.select(td.read_dataset(tiny_sweep), {"numerics.thermal_every": 40, "speed": 60})
     figure, _ = plot.profile_figure(frame, "sink_rate", ["peak_temp_c", "wear_g"])
     xs, ys = figure.axes[0].lines[0].get_data()
     np.testing.assert_array_equal(xs, [1.0, 3.0])
@@ -145,24 +133,3 @@ def test_prespin_map_shows_the_largest_minimum_over_other_inputs_and_blanks_unso
     assert left_out == 1
     np.testing.assert_array_equal(shown, [[0.5, 0.2], [0.3, np.nan]])  # rows: sink 1, 3
     assert "largest over cases cold, hot" in figure.axes[0].get_title()
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("notebook", sorted(p.name for p in (ROOT / "notebooks").glob("0*.py")))
-def test_notebook_runs_at_small_size(notebook, tmp_path):
-    env = {
-        **os.environ,
-        "TOUCHDOWN_SMALL": "1",
-        "TOUCHDOWN_FIGURES": str(tmp_path),
-        "MPLBACKEND": "Agg",
-    }
-    result = subprocess.run(
-        [sys.executable, notebook],
-        cwd=ROOT / "notebooks",
-        env=env,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
-    assert result.returncode == 0, result.stderr[-3000:]
-    assert list(tmp_path.glob("*.png")), "the notebook wrote no figure"

@@ -1,0 +1,13 @@
+"""Errors and warnings that every layer may raise: the physics imports them as freely as the CLI."""
+
+from __future__ import annotations
+
+
+class InputError(ValueError):
+    """Bad user input: the message names the parameter, the value and what is allowed."""
+
+
+class ImplausibleInputWarning(UserWarning):
+    """A value inside its allowed range but outside the envelope of any aircraft touchdown
+    (``Spec.plausible``): allowed, since a study may mean it, but often a unit slip (knots or
+    ft/s typed as m/s, kelvin as degC)."""
