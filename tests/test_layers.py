@@ -80,7 +80,7 @@ def _tracked_files() -> list[Path]:
 def test_nothing_in_the_tree_points_outside_it_or_keeps_a_run_history():
     """Users have the repository, not the developers' specification folder; history lives in
     git, not in file names or docs."""
-    pattern = re.compile(r"MODEL\.md|\.\./shared|shared/spec|[Ss]ession ?[0-9]+")
+    pattern = re.compile(r"MODEL\.md|\.\./shared|shared/[s]pec|[Ss]ession ?[0-9]+")
     hits = []
     for path in _tracked_files():
         if pattern.search(str(path.relative_to(ROOT))):

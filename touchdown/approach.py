@@ -68,7 +68,8 @@ def history_kernel(samples: int, rtol: float):
 
 @functools.lru_cache(maxsize=16)
 def size_kernel(n_scan: int, max_iter: int, rtol: float):
-    """Jitted :func:`~touchdown.turbine.size_height` over a batch."""
+    """Jitted :func:`~touchdown.turbine.size_height` over a batch: (Params, omega_target,
+    max_height, tolerance)."""
     return jax.jit(
         lambda p, w, h, tol: turbine.size_height(p, w, h, tol, rtol, n_scan, max_iter)
     )

@@ -311,34 +311,39 @@ def with_height(params: Params, height) -> Params:
     return dataclasses.replace(params, turbine=dataclasses.replace(params.turbine, height=height))
 
 
+def scan_heights(params: Params, grid, rtol):
+    """The final wheel speed of every row at every height of ``grid`` [m], shape (rows, n_scan),
+    and whether each spin-up converged: the coarse scan that brackets the sizing."""
+
+    def at_heights(p):
+        return jax.vmap(lambda h: final_speed(with_height(p, h), rtol))(grid)
+
+    return jax.vmap(at_heights)(params)
+
+
 def size_height(params: Params, omega_target, max_height, tolerance, rtol, n_scan, max_iter):
     """The smallest rotor height in [0, max_height] whose wheel reaches ``omega_target`` within
     the budget, for a batch (every leaf ``(rows,)``).
 
     The final wheel speed rises with the height (the rotor's torque is proportional to it, the
-    resistance does not depend on it), so a scan of ``n_scan`` heights brackets the answer and
-    the safeguarded Newton iteration of :mod:`touchdown._roots` closes it to ``tolerance`` [m]
-    with d omega_final / d height from a ``jvp``. Returns (height, omega_final at it, iterations,
-    status, whether every spin-up behind the answer converged): the safe end of the bracket, so
-    omega_final >= omega_target.
+    resistance does not depend on it), so a scan of ``n_scan`` heights (:func:`scan_heights`)
+    brackets the answer and the safeguarded Newton iteration of :mod:`touchdown._roots` closes it
+    to ``tolerance`` [m] with d omega_final / d height from a ``jvp``. Returns (height,
+    omega_final at it, iterations, status, whether every spin-up behind the answer converged):
+    the safe end of the bracket, so omega_final >= omega_target.
     """
-
-    def final(batch, height):
-        return jax.vmap(lambda p, h: final_speed(with_height(p, h), rtol))(batch, height)
-
-    n = omega_target.shape[0]
     grid = jnp.linspace(0.0, 1.0, n_scan, dtype=omega_target.dtype) * max_height
-    tiled = jax.tree.map(lambda x: jnp.repeat(x, n_scan), params)
-    scanned, scanned_converged = final(tiled, jnp.tile(grid, n))
+    scanned, scanned_converged = scan_heights(params, grid, rtol)
+
+    def final(height):
+        return jax.vmap(lambda p, h: final_speed(with_height(p, h), rtol))(params, height)
 
     def shortfall_slope_converged(height):
-        (value, converged), (slope, _) = jax.jvp(
-            lambda h: final(params, h), (height,), (jnp.ones_like(height),)
-        )
+        (value, converged), (slope, _) = jax.jvp(final, (height,), (jnp.ones_like(height),))
         return omega_target - value, -slope, converged.astype(jnp.int32)
 
     height, shortfall, iterations, status, converged = search(
-        shortfall_slope_converged, grid, omega_target[:, None] - scanned.reshape(n, n_scan),
-        tolerance, max_iter, scanned_aux=scanned_converged.reshape(n, n_scan).astype(jnp.int32),
+        shortfall_slope_converged, grid, omega_target[:, None] - scanned, tolerance, max_iter,
+        scanned_aux=scanned_converged.astype(jnp.int32),
     )  # fmt: skip
     return height, omega_target - shortfall, iterations, status, converged.astype(bool)
