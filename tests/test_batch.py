@@ -24,9 +24,10 @@ def _compilations(caplog, run):
 def test_batch_equals_rows_one_by_one_and_does_not_recompile(small, caplog, shared_padding,
                                                             monkeypatch):  # fmt: skip
     """The package's own padding (powers of two, not the suite's shared minimum): a batch of
-    three rows and each row alone give the same numbers, and new values recompile nothing."""
+    two rows and each row alone (padded to two, one per device) give the same numbers, and new
+    values recompile nothing."""
     monkeypatch.setattr("touchdown.batch.padded_length", shared_padding)
-    rows = [{"prespin": p, "sink_rate": s} for p, s in [(0.0, 2.5), (0.4, 1.0), (0.9, 4.0)]]
+    rows = [{"prespin": p, "sink_rate": s} for p, s in [(0.0, 2.5), (0.9, 4.0)]]
     batch = td.simulate(rows, overrides=small)
     single = [td.simulate([r], overrides=small).iloc[0] for r in rows]
     for i, one in enumerate(single):

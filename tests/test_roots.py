@@ -1,6 +1,7 @@
 """The bracketed root search shared by the pre-spin and the rotor-sizing solvers
 (touchdown._roots), on functions with known roots."""
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -19,7 +20,9 @@ def test_bracketed_search_on_an_analytic_function():
         return c - x**2, -2.0 * x
 
     scanned = c[:, None] - GRID[None, :] ** 2
-    x, g, iterations, status = _roots.search(g_and_slope, GRID, scanned, 1e-6, 30)
+    x, g, iterations, status = jax.jit(lambda s: _roots.search(g_and_slope, GRID, s, 1e-6, 30))(
+        scanned
+    )
     assert status.tolist() == [Status.SOLVED, Status.SAFE_AT_ZERO, Status.UNREACHABLE,
                                Status.SOLVED]  # fmt: skip
     for i in (0, 3):
@@ -41,10 +44,14 @@ def test_bracketed_search_returns_the_aux_value_of_its_answer():
 
     scanned = c[:, None] - GRID[None, :] ** 2
     aux_grid = jnp.broadcast_to(10.0 * GRID, scanned.shape)
-    x, g, _, status, aux = _roots.search(g_slope_aux, GRID, scanned, 1e-6, 30, aux_grid)
+    x, g, _, status, aux = jax.jit(
+        lambda s, a: _roots.search(g_slope_aux, GRID, s, 1e-6, 30, a)
+    )(scanned, aux_grid)
     assert status.tolist()[:3] == [Status.SOLVED, Status.SAFE_AT_ZERO, Status.UNREACHABLE]
     np.testing.assert_array_equal(aux, 10.0 * x)
-    bare = _roots.search(lambda x: g_slope_aux(x)[:2], GRID, scanned, 1e-6, 30)
+    bare = jax.jit(lambda s: _roots.search(lambda x: g_slope_aux(x)[:2], GRID, s, 1e-6, 30))(
+        scanned
+    )
     for with_aux, without in zip((x, g, status), (bare[0], bare[1], bare[3]), strict=True):
         np.testing.assert_array_equal(with_aux, without)  # carrying aux changes nothing else
 
@@ -60,7 +67,9 @@ def test_bracketed_search_on_a_convex_function_with_roots_next_to_grid_points():
         return jnp.exp(-5.0 * x) - c, -5.0 * jnp.exp(-5.0 * x)
 
     scanned = jnp.exp(-5.0 * GRID[None, :]) - c[:, None]
-    x, g, iterations, status = _roots.search(g_and_slope, GRID, scanned, 1e-6, 30)
+    x, g, iterations, status = jax.jit(lambda s: _roots.search(g_and_slope, GRID, s, 1e-6, 30))(
+        scanned
+    )
     assert (status == Status.SOLVED).all()
     assert (g <= 0.0).all()
     # the safe end within the tolerance above each root (float32: a few ulps of slack)

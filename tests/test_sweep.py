@@ -237,7 +237,7 @@ def test_history_files_hold_the_time_series_of_the_chosen_cases(tmp_path):
 
 
 def test_unstable_rows_are_marked_and_the_sweep_continues(tmp_path):
-    text = SMALL_FIXED + '\n[axes."numerics.thermal_every"]\nvalues = [10, 400]\n'
+    text = SMALL_FIXED + '\n[axes."numerics.thermal_every"]\nvalues = [40, 400]\n'
     out = tmp_path / "out"
     run_sweep(load_spec(write(tmp_path, text)), out, quiet=True)
     frame = read_dataset(out)
