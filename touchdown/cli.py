@@ -555,18 +555,25 @@ def _common_parent() -> argparse.ArgumentParser:
     return p
 
 
-def _add_model_options(p: argparse.ArgumentParser, *, fmt: bool = True) -> None:
-    """--set, --preset, --params, --precision, --devices (and --format) of a computing command."""
-    p.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        dest="settings",
-        help="set any parameter by dotted name (e.g. tyre.inertia=100, numerics.dt=5e-6); a "
-        "comma-separated VALUE list is zipped with the other lists; repeatable",
-    )
+_SET_HELP = (
+    "set any parameter by dotted name (e.g. tyre.inertia=100, numerics.dt=5e-6); a "
+    "comma-separated VALUE list is zipped with the other lists; repeatable"
+)
+
+
+def _add_parameter_set(p: argparse.ArgumentParser, set_help: str | None = _SET_HELP) -> None:
+    """--preset, --params and (unless ``set_help`` is None) --set: the parameters of the rows."""
+    if set_help is not None:
+        p.add_argument(
+            "--set", action="append", metavar="NAME=VALUE", dest="settings", help=set_help
+        )
     p.add_argument("--preset", default="default", help="named parameter preset (default: default)")
     p.add_argument("--params", metavar="FILE", help="TOML parameter file applied on the preset")
+
+
+def _add_model_options(p: argparse.ArgumentParser, *, fmt: bool = True) -> None:
+    """--set, --preset, --params, --precision, --devices (and --format) of a computing command."""
+    _add_parameter_set(p)
     p.add_argument(
         "--precision",
         choices=("float32", "float64"),
@@ -611,8 +618,7 @@ def _add_sweep_options(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--precision", choices=("float32", "float64"), help="override the spec's precision"
     )
-    p.add_argument("--preset", default="default", help="named parameter preset")
-    p.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    _add_parameter_set(p, set_help=None)
     _add_devices(p)
 
 
@@ -774,15 +780,7 @@ def build_parser() -> argparse.ArgumentParser:
     cal.add_argument("--bounds", metavar="NAME=LO:HI,...", help="ranges for the fitted names")
     cal.add_argument("--start", metavar="NAME=VALUE,...", help="initial values")
     cal.add_argument("--max-iter", type=int, default=60, help="L-BFGS iterations (default 60)")
-    cal.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        dest="settings",
-        help="fixed setting for every row (e.g. tyre.wheel_model=ring); repeatable",
-    )
-    cal.add_argument("--preset", default="default", help="parameter preset to start from")
-    cal.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    _add_parameter_set(cal, "fixed setting for every row (e.g. tyre.wheel_model=ring); repeatable")
     _add_format(cal)
     val = command(
         "validate",
@@ -792,15 +790,7 @@ def build_parser() -> argparse.ArgumentParser:
         "the error and the relative error.",
     )
     val.add_argument("reference", nargs="?", help="reference CSV (default: the thesis rows)")
-    val.add_argument(
-        "--set",
-        action="append",
-        metavar="NAME=VALUE",
-        dest="settings",
-        help="setting for every row; repeatable",
-    )
-    val.add_argument("--preset", default="default", help="parameter preset")
-    val.add_argument("--params", metavar="FILE", help="TOML parameter file on the preset")
+    _add_parameter_set(val, "setting for every row; repeatable")
     _add_format(val)
     plot = command(
         "plot",
