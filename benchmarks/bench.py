@@ -67,7 +67,7 @@ def _parse() -> argparse.Namespace:
 
 ARGS = _parse() if __name__ == "__main__" else None
 if ARGS is not None:
-    from touchdown import runtime
+    from touchdown.execution import runtime
 
     # as the command line does (an XLA_FLAGS of your own stands), with no compilation cache:
     # the compile times are measured
@@ -77,9 +77,9 @@ if ARGS is not None:
 import numpy as np  # noqa: E402
 
 import touchdown as td  # noqa: E402
-from touchdown.batch import batched_kernel, params_batch  # noqa: E402
-from touchdown.runtime import cpu_sub_batch, local_devices, row_sharding  # noqa: E402
-from touchdown.scenarios import config_of  # noqa: E402
+from touchdown.execution.batch import batched_kernel, params_batch  # noqa: E402
+from touchdown.execution.runtime import cpu_sub_batch, local_devices, row_sharding  # noqa: E402
+from touchdown.inputs.scenarios import config_of  # noqa: E402
 
 
 def envelope(n: int, seed: int = 0) -> list[dict]:
@@ -344,7 +344,7 @@ def _bandwidth(devices, megabytes: float = 512, repeats: int = 1) -> float:
 def limit(args) -> dict:
     """Machine bandwidth (a 512 MB float32 scale; a 0.5 MB one per device for L2) and FMA rate
     (an unrolled, cache-resident fused multiply-add chain), then the stencil as shares of them."""
-    from touchdown import thermal
+    from touchdown.physics import thermal
 
     used = local_devices(args.devices)
     bandwidth = _bandwidth(used)
@@ -533,7 +533,8 @@ def prespin(args) -> dict:
 def turbine(args) -> dict:
     """The approach phase: spin-ups (diffrax, adaptive, the float32 default tolerance) and the
     sizing solver, 4096 designs (air speed 60-100 m/s x rotor configurations), float32."""
-    from touchdown import approach, turbine
+    from touchdown.physics import turbine
+    from touchdown.studies import approach
 
     rng = np.random.default_rng(5)
     n = 4096
@@ -582,7 +583,7 @@ def design(args) -> dict:
     at a time (``load_spec`` does this once, ``run_sweep`` again), and the bytes a resolved row
     takes (a block of them is all a sweep holds); and for a 10^8-row grid, the check of its
     blocks and the decoding of one chunk's rows from their case ids."""
-    from touchdown import sweep
+    from touchdown.execution import sweep
 
     axes = {
         "sink_rate": {"range": [0.5, 5.0, 100]},

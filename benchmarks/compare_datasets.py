@@ -60,7 +60,7 @@ def main() -> int:
     parser.add_argument("after")
     parser.add_argument("--rtol", type=float, default=0.0, help="relative tolerance (0: exact)")
     args = parser.parse_args()
-    from touchdown.sweep import read_dataset
+    from touchdown.execution.sweep import read_dataset
 
     before, after = read_dataset(args.before), read_dataset(args.after)
     lines = compare(before, after, args.rtol)

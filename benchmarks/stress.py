@@ -29,11 +29,12 @@ import numpy as np
 import pandas as pd
 
 import touchdown as td
-from touchdown import runtime, stability
-from touchdown.batch import SimulateJob
-from touchdown.params import REGISTRY, TRACED_NAMES
-from touchdown.scenarios import config_of, table_params
-from touchdown.surfaces import SURFACES
+from touchdown.core.params import REGISTRY, TRACED_NAMES
+from touchdown.execution import runtime
+from touchdown.execution.batch import SimulateJob
+from touchdown.inputs.scenarios import config_of, table_params
+from touchdown.inputs.surfaces import SURFACES
+from touchdown.physics import stability
 
 SCENARIO_INPUTS = ("speed", "sink_rate", "prespin", "mass", "mu", "t_tread0", "t_runway", "t_air",
                    "spin_torque", "inflation_pressure")  # fmt: skip

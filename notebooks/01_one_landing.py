@@ -19,7 +19,7 @@
 from _setup import FIGURES, NUMERICS
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 rows = [{"prespin": 0.0}, {"prespin": 0.5}]
 histories = td.simulate_history(rows, overrides=NUMERICS)

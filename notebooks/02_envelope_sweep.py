@@ -21,7 +21,7 @@ from pathlib import Path
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 work = Path(tempfile.mkdtemp())
 spec_text = f"""

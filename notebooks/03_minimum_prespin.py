@@ -21,7 +21,7 @@ import numpy as np
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 speeds = np.linspace(55.0, 95.0, 3 if SMALL else 9)
 sinks = np.linspace(0.5, 5.0, 3 if SMALL else 10)

@@ -20,7 +20,7 @@
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 table = td.validate(overrides=NUMERICS, uncertainty=8 if SMALL else 64)
 columns = ["group", "case", "preset", "peak_temp_c_ref", "peak_temp_c_model",
@@ -49,7 +49,7 @@ print(fit.values, "loss", round(fit.loss, 4))
 print("\n".join(fit.uncertainty.lines()))
 
 # %%
-import matplotlib.pyplot as plt  # noqa: E402  (after touchdown.plot chose the Agg backend)
+import matplotlib.pyplot as plt  # noqa: E402  (after touchdown.interfaces.plot chose the Agg backend)
 
 figure, ax = plt.subplots(figsize=(6, 4))
 ax.semilogy([t["iteration"] for t in fit.trace], [t["loss"] for t in fit.trace], marker="o")

@@ -21,7 +21,9 @@ import pandas as pd
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import approach, plot, turbine
+from touchdown.interfaces import plot
+from touchdown.physics import turbine
+from touchdown.studies import approach
 
 configurations = {
     "2 blades": {},

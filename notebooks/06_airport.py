@@ -22,8 +22,8 @@ import pandas as pd
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
-from touchdown.uncertainty import crossed, distribution
+from touchdown.execution.uncertainty import crossed, distribution
+from touchdown.interfaces import plot
 
 #: landings per day per type (edit me): one runway end's share of a mid-size hub
 TRAFFIC = pd.DataFrame(

@@ -21,7 +21,7 @@ import pandas as pd
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 SHOWN = ["status", "peak_temp_c", "skid_time_s", "wear_g", "friction_energy_j",
          "convection_loss_j", "hydroplaning_time_s", "simulated_time_s"]  # fmt: skip

@@ -19,7 +19,7 @@
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 angles = [0.0, 5.0, 10.0] if SMALL else [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0]
 decrab = {"held": 0.0, "de-crab 0.5 s": 2.0, "de-crab 0.1 s": 10.0}

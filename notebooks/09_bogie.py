@@ -20,7 +20,7 @@
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
-from touchdown import plot
+from touchdown.interfaces import plot
 
 BOGIE = {"gear.bogie_model": "on"}
 shown = ["axle", "peak_temp_c", "wear_g", "skid_time_s", "contact_time_s", "peak_load_n",

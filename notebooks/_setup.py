@@ -6,7 +6,7 @@ the device settings change nothing once JAX has started)."""
 import os
 from pathlib import Path
 
-from touchdown import runtime
+from touchdown.execution import runtime
 
 runtime.start()
 

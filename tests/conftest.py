@@ -18,8 +18,8 @@ import jax
 import pytest
 from helpers import SMALL
 
-from touchdown import batch
-from touchdown.runtime import compile_small_loops_whole
+from touchdown.execution import batch
+from touchdown.execution.runtime import compile_small_loops_whole
 
 compile_small_loops_whole()
 # the command line's persistent compilation cache stays off: every run of the suite compiles

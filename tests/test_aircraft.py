@@ -10,10 +10,10 @@ import pytest
 from helpers import FE, SMALL, SMALL_ARGS, SMALL_FIXED
 
 import touchdown as td
-from touchdown import aircraft as library
-from touchdown.cli import main
-from touchdown.errors import InputError
-from touchdown.scenarios import group_variants, unstable_rows
+from touchdown.core.errors import InputError
+from touchdown.inputs import aircraft as library
+from touchdown.inputs.scenarios import group_variants, unstable_rows
+from touchdown.interfaces.cli import main
 
 ROOT = Path(__file__).parents[1]
 NAMES = library.names()

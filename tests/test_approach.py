@@ -12,9 +12,9 @@ import pytest
 from helpers import FE, SMALL, scenario
 
 import touchdown as td
-from touchdown import approach as ap
-from touchdown import turbine
-from touchdown.cli import main
+from touchdown.interfaces.cli import main
+from touchdown.physics import turbine
+from touchdown.studies import approach as ap
 
 
 def design(**values):

@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 
 import touchdown as td
-from touchdown.scenarios import config_of
+from touchdown.inputs.scenarios import config_of
 
 
 def _compilations(caplog, run):
@@ -26,7 +26,7 @@ def test_batch_equals_rows_one_by_one_and_does_not_recompile(small, caplog, shar
     """The package's own padding (powers of two, not the suite's shared minimum): a batch of
     two rows and each row alone (padded to two, one per device) give the same numbers, and new
     values recompile nothing."""
-    monkeypatch.setattr("touchdown.batch.padded_length", shared_padding)
+    monkeypatch.setattr("touchdown.execution.batch.padded_length", shared_padding)
     rows = [{"prespin": p, "sink_rate": s} for p, s in [(0.0, 2.5), (0.9, 4.0)]]
     batch = td.simulate(rows, overrides=small)
     single = [td.simulate([r], overrides=small).iloc[0] for r in rows]

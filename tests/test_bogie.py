@@ -11,12 +11,12 @@ import pytest
 from helpers import SMALL, SMALL_FIXED, check_gradients, scenario
 
 import touchdown as td
-from touchdown import aircraft as library
-from touchdown.errors import InputError
-from touchdown.gear import gear_step, initial_gear_state
-from touchdown.params import GRAVITY
-from touchdown.simulate import EXTRA_METRICS, METRICS
-from touchdown.sweep import load_spec, read_dataset, read_history, run_sweep
+from touchdown.core.errors import InputError
+from touchdown.core.params import GRAVITY
+from touchdown.execution.sweep import load_spec, read_dataset, read_history, run_sweep
+from touchdown.inputs import aircraft as library
+from touchdown.physics.gear import gear_step, initial_gear_state
+from touchdown.physics.simulate import EXTRA_METRICS, METRICS
 
 ON = {"gear.bogie_model": "on"}
 
@@ -204,7 +204,7 @@ def test_a_refused_case_of_a_bogie_sweep_is_one_row(tmp_path, monkeypatch):
     """Past the full check, a bogie case whose values are refused together (a Burckhardt C3
     above its C1) is one row with status refused; the others have a row per axle, as they run
     alone."""
-    import touchdown.sweep
+    import touchdown.execution.sweep
 
     text = SMALL_FIXED + '"gear.bogie_model" = "on"\n"friction.model" = "burckhardt"\n' + """
 [axes]
@@ -213,7 +213,7 @@ def test_a_refused_case_of_a_bogie_sweep_is_one_row(tmp_path, monkeypatch):
 """
     path = tmp_path / "spec.toml"
     path.write_text(text)
-    monkeypatch.setattr(touchdown.sweep, "FULL_CHECK_ROWS", 2)
+    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 2)
     with pytest.warns(td.errors.RefusedRowsWarning, match="friction.c3 = 0.9"):
         run_sweep(load_spec(path), tmp_path / "out", chunk_size=4, devices=1, quiet=True)
     data = read_dataset(tmp_path / "out")
@@ -238,7 +238,7 @@ def test_the_a380s_totals_add_both_groups_axles():
 
 
 def test_sensitivity_refuses_a_bogie_of_every_axle_before_it_simulates(tmp_path):
-    from touchdown.sensitivity import run_sensitivity
+    from touchdown.studies.sensitivity import run_sensitivity
 
     text = SMALL_FIXED + '"gear.bogie_model" = "on"\n' + """
 [sample]

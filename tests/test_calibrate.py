@@ -11,8 +11,8 @@ import pandas as pd
 import pytest
 
 import touchdown as td
-from touchdown.calibrate import calibrate, objective, read_reference
-from touchdown.cli import main
+from touchdown.interfaces.cli import main
+from touchdown.studies.calibrate import calibrate, objective, read_reference
 
 FE = "b747-400-fe"
 
@@ -131,7 +131,7 @@ def test_a_fit_that_diverged_writes_no_parameter_file(reference_file, tmp_path, 
     diverged = types.SimpleNamespace(
         values={"tyre.inertia": math.nan}, loss=math.nan, iterations=43
     )
-    monkeypatch.setattr("touchdown.cli.calibrate", lambda *a, **k: diverged)
+    monkeypatch.setattr("touchdown.interfaces.cli.calibrate", lambda *a, **k: diverged)
     out = tmp_path / "fit.toml"
     argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
     assert main(argv) == 2
@@ -146,7 +146,7 @@ def test_ctrl_c_in_a_fit_says_how_to_go_on(reference_file, tmp_path, monkeypatch
         progress("iteration   1  loss 0.5  tyre.inertia = 40  (1.0 s)")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("touchdown.cli.calibrate", interrupted)
+    monkeypatch.setattr("touchdown.interfaces.cli.calibrate", interrupted)
     out = tmp_path / "fit.toml"
     argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
     assert main(argv) == 130
@@ -261,7 +261,7 @@ def test_reference_sets_keep_their_names_and_rig_rows_their_own_length(tmp_path)
     """A set's name is text as written ("NA" is a set, not a missing value); a rig row's
     length sets its time without touching a touchdown row's own numerics.t_end; a rig row that
     also gives a time, and a length on a touchdown row, are refused."""
-    from touchdown.calibrate import reference_table
+    from touchdown.studies.calibrate import reference_table
 
     path = tmp_path / "sets.csv"
     path.write_text(

@@ -11,7 +11,7 @@ import pytest
 from helpers import FE, SMALL, SMALL_ARGS
 
 import touchdown as td
-from touchdown.cli import main
+from touchdown.interfaces.cli import main
 
 
 def run_cli(*args):

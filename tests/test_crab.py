@@ -10,8 +10,8 @@ import pytest
 from helpers import SMALL
 
 import touchdown as td
-from touchdown.params import CORNERING_COEFFICIENT
-from touchdown.simulate import EXTRA_METRICS, METRICS
+from touchdown.core.params import CORNERING_COEFFICIENT
+from touchdown.physics.simulate import EXTRA_METRICS, METRICS
 
 RIGID = {**SMALL, "tyre.radius_model": "rigid", "numerics.t_max": 0.2}
 
@@ -104,7 +104,7 @@ def test_reverse_mode_gradients_through_a_crab_are_finite_in_float32():
     import jax.numpy as jnp
     from helpers import scenario
 
-    from touchdown.friction import crabbed_forces
+    from touchdown.physics.friction import crabbed_forces
 
     params, config = scenario({"crab_angle": 5.0})
     params = jax.tree.map(lambda x: jnp.asarray(x, jnp.float32), params)

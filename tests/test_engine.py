@@ -12,8 +12,8 @@ import pytest
 from helpers import SMALL_FIXED
 
 import touchdown as td
-from touchdown.batch import SimulateJob
-from touchdown.sweep import load_spec, read_dataset, run_sweep
+from touchdown.execution.batch import SimulateJob
+from touchdown.execution.sweep import load_spec, read_dataset, run_sweep
 
 ray = pytest.importorskip("ray")
 

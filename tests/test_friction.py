@@ -7,7 +7,7 @@ import pytest
 from helpers import PHYSICAL, SMALL, check_gradients, scenario
 
 import touchdown as td
-from touchdown.friction import friction_coefficient
+from touchdown.physics.friction import friction_coefficient
 
 I_PHYSICAL, R = 31.4, 0.6223  # the physical preset's spin inertia [kg m^2] and radius [m]
 

@@ -9,8 +9,14 @@ from helpers import PHYSICAL, scenario, with_value
 from jax import lax
 
 import touchdown as td
-from touchdown.gear import GearState, gas_spring_force, gear_step, initial_gear_state, tyre_load
-from touchdown.params import GRAVITY as G
+from touchdown.core.params import GRAVITY as G
+from touchdown.physics.gear import (
+    GearState,
+    gas_spring_force,
+    gear_step,
+    initial_gear_state,
+    tyre_load,
+)
 
 
 def _gear_trajectory(params, dt, n, clamped=False):

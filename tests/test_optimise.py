@@ -1,11 +1,12 @@
-"""The fits' machinery (touchdown._optimise): the forward-mode loss's gradient, and L-BFGS on
+"""The fits' machinery (touchdown.studies._optimise): the forward-mode loss's gradient, and L-BFGS
+on
 functions with known minima."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from touchdown._optimise import forward_mode_loss, lbfgs
+from touchdown.studies._optimise import forward_mode_loss, lbfgs
 
 A = jnp.asarray([[3.0, 1.0], [1.0, 2.0], [0.5, -1.0]])
 B = jnp.asarray([1.0, -2.0, 0.5])

@@ -1,4 +1,5 @@
-"""The parameter registry (touchdown.params): names, ranges, plausible envelopes, pytrees, and the
+"""The parameter registry (touchdown.core.params): names, ranges, plausible envelopes, pytrees, and
+the
 docs' table of them."""
 
 from pathlib import Path
@@ -7,7 +8,7 @@ import jax
 import numpy as np
 
 import touchdown as td
-from touchdown.params import INPUT_NAMES, STATIC_NAMES, TRACED_NAMES
+from touchdown.core.params import INPUT_NAMES, STATIC_NAMES, TRACED_NAMES
 
 ROOT = Path(__file__).parents[1]
 

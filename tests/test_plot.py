@@ -1,4 +1,5 @@
-"""Figures (touchdown.plot) on a tiny sweep: labelled axes, `touchdown plot` with failed rows,
+"""Figures (touchdown.interfaces.plot) on a tiny sweep: labelled axes, `touchdown plot` with failed
+rows,
 slices, profiles and the pre-spin map."""
 
 from pathlib import Path
@@ -9,8 +10,8 @@ import pytest
 from helpers import SMALL_FIXED
 
 import touchdown as td
-from touchdown import plot
-from touchdown.cli import main
+from touchdown.interfaces import plot
+from touchdown.interfaces.cli import main
 
 ROOT = Path(__file__).parents[1]
 TINY = SMALL_FIXED + """

@@ -6,7 +6,7 @@ import pytest
 from helpers import FE, PHYSICAL, SMALL
 
 import touchdown as td
-from touchdown.cli import main
+from touchdown.interfaces.cli import main
 
 LANDINGS = [
     {"sink_rate": 2.5, "speed": 75.6},

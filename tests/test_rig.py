@@ -10,8 +10,8 @@ import pytest
 from helpers import SMALL_ARGS, scenario
 
 import touchdown as td
-from touchdown.cli import main
-from touchdown.tyre import contact_patch
+from touchdown.interfaces.cli import main
+from touchdown.physics.tyre import contact_patch
 
 
 def test_locked_rig_surface_follows_the_semi_infinite_solution_and_energy_is_mu_f_v_t():

@@ -1,12 +1,12 @@
 """The bracketed root search shared by the pre-spin and the rotor-sizing solvers
-(touchdown._roots), on functions with known roots."""
+(touchdown.physics._roots), on functions with known roots."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from touchdown import _roots
-from touchdown.status import Status
+from touchdown.core.status import Status
+from touchdown.physics import _roots
 
 GRID = jnp.linspace(0.0, 1.0, 6)
 

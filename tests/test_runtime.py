@@ -1,4 +1,5 @@
-"""How JAX runs the model (touchdown.runtime): CPU sub-batches, the XLA:CPU loop option, the
+"""How JAX runs the model (touchdown.execution.runtime): CPU sub-batches, the XLA:CPU loop option,
+the
 compilation cache's folder, precision."""
 
 import os
@@ -9,8 +10,8 @@ import pytest
 from helpers import SMALL
 
 import touchdown as td
-from touchdown import runtime
-from touchdown.scenarios import config_of
+from touchdown.execution import runtime
+from touchdown.inputs.scenarios import config_of
 
 
 def test_cpu_sub_batches_hold_the_field_bytes_in_powers_of_two_from_8_to_64_rows():

@@ -1,4 +1,5 @@
-"""From user input to a validated table (touchdown.scenarios): layers, refusals, missing cells,
+"""From user input to a validated table (touchdown.inputs.scenarios): layers, refusals, missing
+cells,
 warnings of values outside any aircraft's envelope, static groups."""
 
 import warnings
@@ -8,7 +9,7 @@ import pandas as pd
 import pytest
 
 import touchdown as td
-from touchdown.scenarios import check_value, load_preset, static_groups
+from touchdown.inputs.scenarios import check_value, load_preset, static_groups
 
 
 @pytest.mark.parametrize(
@@ -108,7 +109,7 @@ def test_a_value_outside_any_aircrafts_envelope_runs_with_one_warning_per_name()
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # the default landing warns of nothing
         td.build_table([{}])
-    from touchdown.prespin import check_options
+    from touchdown.studies.prespin import check_options
 
     with pytest.warns(td.ImplausibleInputWarning, match="t_crit = 473 degC is outside .* kelvin"):
         check_options(473.0, 1.5, 1e-3)

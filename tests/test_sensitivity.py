@@ -1,4 +1,5 @@
-"""Global sensitivity (touchdown.sensitivity): Sobol indices that see what each input can and
+"""Global sensitivity (touchdown.studies.sensitivity): Sobol indices that see what each input can
+and
 cannot change, and the specs the analysis refuses."""
 
 import io
@@ -8,9 +9,9 @@ import pytest
 from helpers import SMALL_FIXED
 
 import touchdown as td
-from touchdown.cli import main
-from touchdown.sensitivity import run_sensitivity
-from touchdown.sweep import load_spec, read_dataset
+from touchdown.execution.sweep import load_spec, read_dataset
+from touchdown.interfaces.cli import main
+from touchdown.studies.sensitivity import run_sensitivity
 
 
 def write(tmp_path, text, name="spec.toml"):

@@ -12,12 +12,12 @@ from helpers import FE, PHYSICAL, scenario
 from jax import lax
 
 import touchdown as td
-from touchdown.simulate import block_length
-from touchdown.thermal import depth_cells
-from touchdown.tyre import rolling_radius
+from touchdown.physics.simulate import block_length
+from touchdown.physics.thermal import depth_cells
+from touchdown.physics.tyre import rolling_radius
 
-# the module, not the function touchdown.simulate that shadows it on the package
-sim = importlib.import_module("touchdown.simulate")
+# the module, not not the function touchdown.simulate
+sim = importlib.import_module("touchdown.physics.simulate")
 
 RING = {"tyre.wheel_model": "ring"}
 I_TOTAL, RIM_SHARE = 31.4, 0.27  # the physical preset's
@@ -230,8 +230,8 @@ def test_differentiate_gives_the_named_metrics_their_derivatives_and_the_rest_no
     kernel (float64, same operations: to rounding) and every other output a zero one. One
     metric at a time for those the package differentiates (a summary missing from one's
     dependencies would then show), the rest as one group."""
-    from touchdown.calibrate import DEFAULT_METRICS
-    from touchdown.simulate import SUMMARIES_OF
+    from touchdown.physics.simulate import SUMMARIES_OF
+    from touchdown.studies.calibrate import DEFAULT_METRICS
 
     params, config = scenario(
         {"prespin": 0.0}, preset=PHYSICAL, **{"numerics.n_theta": 32, "numerics.n_z": 8}

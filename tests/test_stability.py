@@ -7,10 +7,10 @@ from helpers import PHYSICAL, scenario
 from jax import lax
 
 import touchdown as td
-from touchdown import stability, thermal
-from touchdown.gear import gear_step, initial_gear_state
-from touchdown.params import GRAVITY
-from touchdown.scenarios import config_of, table_params
+from touchdown.core.params import GRAVITY
+from touchdown.inputs.scenarios import config_of, table_params
+from touchdown.physics import stability, thermal
+from touchdown.physics.gear import gear_step, initial_gear_state
 
 
 @pytest.mark.parametrize(

@@ -8,9 +8,9 @@ import pytest
 from test_sweep import GRID12, write
 
 import touchdown as td
-from touchdown.cli import main
-from touchdown.store import Folder
-from touchdown.sweep import load_spec, merge_dataset, read_dataset, run_sweep
+from touchdown.execution.store import Folder
+from touchdown.execution.sweep import load_spec, merge_dataset, read_dataset, run_sweep
+from touchdown.interfaces.cli import main
 
 
 def objects(uri):

@@ -15,11 +15,11 @@ import pytest
 from helpers import SMALL, SMALL_FIXED
 
 import touchdown as td
-from touchdown.approach import TurbineJob
-from touchdown.batch import SimulateJob
-from touchdown.cli import main
-from touchdown.prespin import MinPrespin
-from touchdown.sweep import load_spec, read_dataset, run_sweep
+from touchdown.execution.batch import SimulateJob
+from touchdown.execution.sweep import load_spec, read_dataset, run_sweep
+from touchdown.interfaces.cli import main
+from touchdown.studies.approach import TurbineJob
+from touchdown.studies.prespin import MinPrespin
 
 ROOT = Path(__file__).parents[1]
 
@@ -187,7 +187,7 @@ def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
     meta = pq.read_schema(parts[1]).metadata
     assert meta[b"touchdown.case_id_range"] == b"8,12"
     assert meta[b"touchdown.spec_hash"].decode() == spec.hash
-    assert json.loads(meta[b"touchdown.params"])["numerics.n_theta"] == 64
+    assert json.loads(meta[b"touchdown.core.params"])["numerics.n_theta"] == 64
     assert meta[b"touchdown.chunk_size"] == b"8" and manifest["chunk_size"] == 8
     for key in (b"touchdown.version", b"touchdown.jax_version", b"touchdown.device"):
         assert meta[key]
@@ -267,12 +267,13 @@ def test_shard_union_equals_the_full_run(tmp_path):
 
 @pytest.mark.slow
 def test_tables_resolved_a_block_at_a_time_give_the_whole_tables_dataset(tmp_path, monkeypatch):
-    import touchdown.sweep
+    import touchdown.execution.sweep
 
     spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
     whole = tmp_path / "whole"
     run_sweep(spec, whole, chunk_size=1, history=(4,), quiet=True)
-    monkeypatch.setattr(touchdown.sweep, "TABLE_ROWS", 2)  # blocks of 2 rows, then one 3-row chunk
+    # blocks of 2 rows, then one 3-row chunk
+    monkeypatch.setattr(touchdown.execution.sweep, "TABLE_ROWS", 2)
     for chunk_size in (1, 3):
         blocks = tmp_path / f"blocks_{chunk_size}"
         run_sweep(spec, blocks, chunk_size=chunk_size, history=(4,), quiet=True)
@@ -303,7 +304,7 @@ def test_resume_refuses_a_changed_spec(tmp_path):
 def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
     text = SMALL_FIXED + "\n[axes.sink_rate]\nrange = [0.5, 4.0, 16]\n"
     spec_path = write(tmp_path, text)
-    command = [sys.executable, "-m", "touchdown.cli", "sweep", str(spec_path), "--chunk-size", "2"]
+    command = [sys.executable, "-m", "touchdown", "sweep", str(spec_path), "--chunk-size", "2"]
     out = tmp_path / "killed"
     process = subprocess.Popen([*command, "--out", str(out), "--quiet"], start_new_session=True)
     deadline = time.time() + 120
@@ -322,9 +323,9 @@ def test_kill_and_resume_matches_an_uninterrupted_run(tmp_path):
 
 
 def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monkeypatch, capsys):
-    import touchdown.batch
+    import touchdown.execution.batch
 
-    real, calls = touchdown.batch.run_table, []
+    real, calls = touchdown.execution.batch.run_table, []
 
     def interrupted_at_the_third_chunk(*args, **kwargs):
         calls.append(1)
@@ -332,7 +333,7 @@ def test_ctrl_c_is_one_line_that_counts_the_parts_and_says_resume(tmp_path, monk
             raise KeyboardInterrupt
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(touchdown.batch, "run_table", interrupted_at_the_third_chunk)
+    monkeypatch.setattr(touchdown.execution.batch, "run_table", interrupted_at_the_third_chunk)
     args = ["sweep", str(write(tmp_path, GRID)), "--out", str(tmp_path / "out"), "--quiet"]
     assert main([*args, "--chunk-size", "2"]) == 130
     err = capsys.readouterr().err
@@ -398,7 +399,7 @@ def test_prespin_sweep_writes_a_dataset_with_both_modes(tmp_path):
     ],
 )  # fmt: skip
 def test_shard_auto_reads_the_job_arrays_index_and_size(environ, expected):
-    from touchdown.sweep import shard_from_environment
+    from touchdown.execution.sweep import shard_from_environment
 
     if isinstance(expected, tuple):
         assert shard_from_environment(environ) == expected
@@ -452,7 +453,7 @@ def test_merge_checks_every_shards_parts_and_writes_the_whole_manifest(tmp_path,
 def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_path, monkeypatch):
     """design_rows(a, b) is design()[a:b] for every kind of block; a design longer than the
     full check has each block checked alone and runs the same dataset."""
-    import touchdown.sweep
+    import touchdown.execution.sweep
 
     text = GRID + '[sample]\nmethod = "sobol"\ncount = 4\nseed = 3\n'
     text += "[sample.bounds]\nmu = [0.5, 0.7]\n"
@@ -464,7 +465,7 @@ def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_pa
         pd.testing.assert_frame_equal(spec.design_rows(start, stop),
                                       whole.iloc[start:stop].reset_index(drop=True))  # fmt: skip
     run_sweep(spec, tmp_path / "checked", chunk_size=16, quiet=True)
-    monkeypatch.setattr(touchdown.sweep, "FULL_CHECK_ROWS", 10)
+    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 10)
     run_sweep(load_spec(write(tmp_path, text, "long.toml")), tmp_path / "long", chunk_size=16,
               quiet=True)  # fmt: skip
     pd.testing.assert_frame_equal(read_dataset(tmp_path / "checked"),
@@ -476,7 +477,7 @@ def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_pa
     with pytest.raises(td.InputError, match=r"sample.count = 20000000: a Latin hypercube is held"):
         load_spec(write(tmp_path, '[sample]\nmethod = "lhs"\ncount = 20000000\n[sample.bounds]\n'
                         "mu = [0.5, 0.7]\n", "huge.toml"))  # fmt: skip
-    monkeypatch.setattr(touchdown.sweep, "CSV_MAX_ROWS", 20)
+    monkeypatch.setattr(touchdown.execution.sweep, "CSV_MAX_ROWS", 20)
     with pytest.raises(td.InputError, match="--csv: the run has 48 rows"):
         run_sweep(spec, tmp_path / "csv", chunk_size=16, quiet=True, csv=True)
 
@@ -543,7 +544,7 @@ def test_a_long_designs_refused_combinations_are_rows_not_a_stop(tmp_path, monke
     """C1 = 0.6 and C3 = 0.9 are each allowed (with the other's default) but not together: a
     design short enough to check whole is refused before any work; a long one (past the full
     check) writes those rows with status refused, the rest as they run alone."""
-    import touchdown.sweep
+    import touchdown.execution.sweep
 
     text = SMALL_FIXED + """"friction.model" = "burckhardt"
 [axes.sink_rate]
@@ -556,7 +557,7 @@ values = [0.5373, 0.9]
     path = write(tmp_path, text)
     with pytest.raises(td.InputError, match=r"row 3: friction.c3 = 0.9 makes the Burckhardt"):
         load_spec(path)
-    monkeypatch.setattr(touchdown.sweep, "FULL_CHECK_ROWS", 10)
+    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 10)
     spec = load_spec(path)
     with pytest.warns(td.errors.RefusedRowsWarning, match="rows of case ids .* refused"):
         manifest = run_sweep(spec, tmp_path / "out", chunk_size=4, quiet=True, history=(3, 4))

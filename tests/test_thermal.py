@@ -11,7 +11,7 @@ from helpers import PHYSICAL, SMALL, TINY, check_gradients, scenario, with_value
 from jax import lax
 
 import touchdown as td
-from touchdown import thermal
+from touchdown.physics import thermal
 
 
 def test_heat_is_conserved_and_matches_the_mechanics(small):

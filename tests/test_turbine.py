@@ -11,7 +11,7 @@ import pytest
 from helpers import PHYSICAL, scenario
 
 import touchdown as td
-from touchdown import turbine
+from touchdown.physics import turbine
 
 
 def design(preset=PHYSICAL, **values):

@@ -14,10 +14,10 @@ import pytest
 from helpers import SMALL_ARGS, TINY
 
 import touchdown as td
-from touchdown import runtime
-from touchdown.calibrate import Objective, fit_uncertainty, objective
-from touchdown.cli import main
-from touchdown.uncertainty import crossed, distribution, summarise
+from touchdown.execution import runtime
+from touchdown.execution.uncertainty import crossed, distribution, summarise
+from touchdown.interfaces.cli import main
+from touchdown.studies.calibrate import Objective, fit_uncertainty, objective
 
 
 def _linear(a, b, sigma, bounds, x_at=None):
@@ -225,7 +225,7 @@ def test_the_shipped_presets_are_what_the_joint_fit_gives():
     them (the command in their [meta]), the fit stays within a tenth of a standard error of every
     value, and the loss falls by less than 1e-4 of itself (the fit stops when one step changes
     it by less than 1e-7 relative; ten more steps along its flattest direction gained 4.5e-5)."""
-    from touchdown.scenarios import preset_chain
+    from touchdown.inputs.scenarios import preset_chain
 
     meta = dict(preset_chain("b747-400-fe")[-1][1]["meta"])
     fe = td.build_table([{}], preset="b747-400-fe").iloc[0]
@@ -262,7 +262,7 @@ def test_the_criterion_window_is_the_static_patch(small):
     numbers as that length given explicitly."""
     from helpers import scenario
 
-    from touchdown.tyre import contact_patch, static_load
+    from touchdown.physics.tyre import contact_patch, static_load
 
     params, config = scenario()
     _, _, length = contact_patch(static_load(params, config), params)
@@ -289,7 +289,7 @@ def test_more_values_than_the_data_fix_are_reported_and_not_drawn():
 def test_a_preset_s_own_value_drops_the_spread_it_inherits(monkeypatch):
     """A preset that sets a value its base drew (a fit's covariance, an [uncertainty] range)
     without restating the spread has that value exactly; a malformed covariance is refused."""
-    import touchdown.uncertainty as unc
+    import touchdown.execution.uncertainty as unc
 
     base = {"meta": {"covariance_names": ["tyre.inertia"], "covariance": [[100.0]]},
             "uncertainty": {"tyre.footprint_ratio": [1.3, 1.9]}}  # fmt: skip

@@ -14,9 +14,9 @@ from jax import lax
 from scipy.special import erfcx
 
 import touchdown as td
-from touchdown import friction, thermal
-from touchdown.friction import KNOT, PSI, WET_BRAKING
-from touchdown.simulate import EXTRA_METRICS, METRICS
+from touchdown.physics import friction, thermal
+from touchdown.physics.friction import KNOT, PSI, WET_BRAKING
+from touchdown.physics.simulate import EXTRA_METRICS, METRICS
 
 NOMINAL = {**SMALL, "numerics.t_max": 0.4}
 

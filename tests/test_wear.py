@@ -5,7 +5,7 @@ import numpy as np
 from helpers import scenario
 
 import touchdown as td
-from touchdown.wear import hardness, shore_hardness
+from touchdown.physics.wear import hardness, shore_hardness
 
 
 def test_hardness_follows_gents_relation_and_the_shore_scale_is_clamped():

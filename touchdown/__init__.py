@@ -1,17 +1,24 @@
 """touchdown: aircraft main-landing-gear touchdown, tread heating and wear, in JAX.
 
-Where each idea lives (docs/architecture.md draws the layers):
+Where each idea lives: one folder per layer, each importing only the folders below it
+(docs/architecture.md draws them; ``tests/test_layers.py`` guards the rule):
 
-- physics, pure JAX, one scenario at a time: ``gear`` (two-mass gear), ``tyre`` (rolling radius,
-  contact patch), ``friction`` (slip friction, the spin step), ``thermal`` (tread grid, stencil,
-  reported temperature), ``wear`` (Archard), ``simulate`` (the scan and its metrics),
-  ``stability`` (the explicit steps' limits), ``turbine`` (the approach phase's rotor and
-  spin-up); ``params`` holds every parameter's name, unit, range and default;
-- inputs: ``scenarios`` (presets, files, validated tables), ``aircraft`` (the library: each
-  aircraft's wheel from its sourced data), ``options`` (:class:`RunOptions`);
-- running: ``runtime`` (devices, precision, compilation cache), ``batch`` (jitted, vmapped
-  chunks), ``sweep`` and ``sensitivity`` (parquet datasets), ``prespin``, ``calibrate``,
-  ``approach`` and ``rig`` (the questions asked of the model), ``plot`` and ``cli``.
+- ``core``: the shared vocabulary: ``params`` (every parameter's name, unit, range and default;
+  the ``Params`` and ``Config`` pytrees), ``status``, ``errors``;
+- ``physics``: pure JAX, one scenario at a time: ``gear``, ``tyre``, ``friction``, ``thermal``,
+  ``wear``, ``simulate`` (the scan and its metrics), ``stability`` (the explicit steps'
+  limits), ``turbine`` (the approach phase's rotor and spin-up);
+- ``inputs``: ``scenarios`` (presets, files, validated tables), ``aircraft`` (the library),
+  ``surfaces``;
+- ``execution``: ``runtime`` (devices, precision, compilation cache), ``options``
+  (:class:`RunOptions`), ``batch`` (jitted, vmapped chunks), ``uncertainty``, ``sweep``,
+  ``engine`` and ``store`` (parquet datasets);
+- ``studies``: the questions asked of the model: ``prespin``, ``calibrate``, ``sensitivity``,
+  ``approach``, ``rig``;
+- ``interfaces``: ``cli`` and ``plot``.
+
+Nothing heavy loads with ``import touchdown``: each public name below imports its module on
+first use.
 
 Public API (everything else may change):
 
@@ -40,25 +47,75 @@ Public API (everything else may change):
   :class:`IgnoredInputWarning`: a value set that the chosen model option never reads.
 
 How JAX runs (devices, the XLA:CPU loop setting, float64, the compilation cache) is
-:mod:`touchdown.runtime`'s: ``runtime.start()`` and ``runtime.use_precision()`` before the first
-computation do what the command line does.
+:mod:`touchdown.execution.runtime`'s (also ``touchdown.runtime``): ``runtime.start()`` and
+``runtime.use_precision()`` before the first computation do what the command line does.
 """
 
+from __future__ import annotations
+
+import importlib
+from typing import Any
+
 from touchdown._version import __version__
-from touchdown.aircraft import names as aircraft_names
-from touchdown.approach import simulate_turbine, size_turbine, turbine_for_landing
-from touchdown.batch import batched_kernel, params_batch, simulate, simulate_history
-from touchdown.calibrate import calibrate, read_reference, validate
-from touchdown.errors import IgnoredInputWarning, ImplausibleInputWarning, InputError
-from touchdown.options import RunOptions
-from touchdown.params import REGISTRY, Config, Params, params_from_flat, params_to_flat
-from touchdown.prespin import design_prespin, min_prespin
-from touchdown.rig import simulate_rig
-from touchdown.scenarios import build_table, load_param_file, preset_names
-from touchdown.simulate import EXTRA_METRICS, METRICS, simulate_scenario
-from touchdown.status import Status
-from touchdown.surfaces import SURFACES
-from touchdown.sweep import load_spec, read_dataset, read_history, run_sweep
+
+#: public name -> (module, attribute), imported on first use: ``import touchdown`` and
+#: ``touchdown --help`` load no JAX, pandas, pyarrow, optax or diffrax until a name needs them
+_LAZY = {
+    "aircraft_names": ("touchdown.inputs.aircraft", "names"),
+    "batched_kernel": ("touchdown.execution.batch", "batched_kernel"),
+    "build_table": ("touchdown.inputs.scenarios", "build_table"),
+    "calibrate": ("touchdown.studies.calibrate", "calibrate"),
+    "Config": ("touchdown.core.params", "Config"),
+    "design_prespin": ("touchdown.studies.prespin", "design_prespin"),
+    "EXTRA_METRICS": ("touchdown.physics.simulate", "EXTRA_METRICS"),
+    "IgnoredInputWarning": ("touchdown.core.errors", "IgnoredInputWarning"),
+    "ImplausibleInputWarning": ("touchdown.core.errors", "ImplausibleInputWarning"),
+    "InputError": ("touchdown.core.errors", "InputError"),
+    "load_param_file": ("touchdown.inputs.scenarios", "load_param_file"),
+    "load_spec": ("touchdown.execution.sweep", "load_spec"),
+    "METRICS": ("touchdown.physics.simulate", "METRICS"),
+    "min_prespin": ("touchdown.studies.prespin", "min_prespin"),
+    "Params": ("touchdown.core.params", "Params"),
+    "params_batch": ("touchdown.execution.batch", "params_batch"),
+    "params_from_flat": ("touchdown.core.params", "params_from_flat"),
+    "params_to_flat": ("touchdown.core.params", "params_to_flat"),
+    "preset_names": ("touchdown.inputs.scenarios", "preset_names"),
+    "read_dataset": ("touchdown.execution.sweep", "read_dataset"),
+    "read_history": ("touchdown.execution.sweep", "read_history"),
+    "read_reference": ("touchdown.studies.calibrate", "read_reference"),
+    "REGISTRY": ("touchdown.core.params", "REGISTRY"),
+    "run_sweep": ("touchdown.execution.sweep", "run_sweep"),
+    "RunOptions": ("touchdown.execution.options", "RunOptions"),
+    "simulate": ("touchdown.execution.batch", "simulate"),
+    "simulate_history": ("touchdown.execution.batch", "simulate_history"),
+    "simulate_rig": ("touchdown.studies.rig", "simulate_rig"),
+    "simulate_scenario": ("touchdown.physics.simulate", "simulate_scenario"),
+    "simulate_turbine": ("touchdown.studies.approach", "simulate_turbine"),
+    "size_turbine": ("touchdown.studies.approach", "size_turbine"),
+    "Status": ("touchdown.core.status", "Status"),
+    "SURFACES": ("touchdown.inputs.surfaces", "SURFACES"),
+    "turbine_for_landing": ("touchdown.studies.approach", "turbine_for_landing"),
+    "validate": ("touchdown.studies.calibrate", "validate"),
+}
+#: layer modules a user reaches as ``touchdown.<name>`` (how JAX runs: precision, devices)
+_MODULES = {"runtime": "touchdown.execution.runtime"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        module, attribute = _LAZY[name]
+        value = getattr(importlib.import_module(module), attribute)
+    elif name in _MODULES:
+        value = importlib.import_module(_MODULES[name])
+    else:
+        raise AttributeError(f"module 'touchdown' has no attribute {name!r}")
+    globals()[name] = value  # later look-ups skip this function
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
 
 __all__ = [
     "aircraft_names",

@@ -1,0 +1,7 @@
+"""``python -m touchdown``: the command line."""
+
+import sys
+
+from touchdown.interfaces.cli import main
+
+sys.exit(main())

@@ -1,0 +1,468 @@
+"""Minimum pre-spin (docs/model.md §12, docs/prespin.md): the smallest pre-spin fraction p in
+[0, p_max] whose peak reported tread temperature stays at or below ``t_crit``, for every row of a
+batch.
+
+One jitted function per chunk: a coarse scan of p finds the first crossing (so a curve that is not
+monotone still gives the *smallest* safe p), then a safeguarded Newton iteration inside the
+bracket [a, b] (peak(a) > t_crit >= peak(b)) uses d peak / d p from forward mode (one ``jvp`` in
+the pre-spin only). Its first trial is the chord's zero through the scanned ends; a Newton step
+that leaves the bracket, or a slope that is not negative, falls back to the chord, or to bisection
+after a fallback; a step landing within tol/2 of an end probes tol/2 inside it, so the bracket
+closes from both sides (:mod:`touchdown.physics._roots`). The answer is the safe end b once
+b - a <= tolerance: its peak is <= t_crit and the true threshold lies within the tolerance below
+it. The search keeps the status of the touchdown at the answer: one whose tread still skids at
+t_end is ``not_settled``, since its peak may yet rise, or ``hydroplaning`` where the runway's
+water carries the whole load (docs/model.md §18).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import json
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pandas as pd
+
+from touchdown.core.errors import InputError
+from touchdown.core.params import INPUT_NAMES, Config, Spec
+from touchdown.core.status import Status, good, labels
+from touchdown.execution.batch import (
+    axle_column,
+    axle_positions,
+    axle_rows,
+    batched_kernel,
+    chunks,
+    extend_unsettled,
+    landing_order,
+    params_batch,
+    refuse_every_axle,
+    refuse_unstable,
+    shown_inputs,
+)
+from touchdown.execution.options import RunOptions, run_options
+from touchdown.execution.runtime import local_devices, row_sharding
+from touchdown.execution.uncertainty import given_names, with_uncertainty
+from touchdown.inputs.scenarios import (
+    check_count,
+    check_scalar,
+    check_value,
+    single_config,
+    unstable_rows,
+    warn_implausible,
+)
+from touchdown.physics._roots import search
+from touchdown.studies._optimise import forward_mode_loss, lbfgs
+
+RESULT_COLUMNS = ("min_prespin", "peak_temp_at_min_c", "iterations", "converged", "status")
+#: default largest pre-spin considered (docs/model.md §12): the wheel may be over-spun, and a
+#: rim-only pre-spin needs more than 1 on fast, hard landings
+P_MAX = 1.5
+
+
+@functools.lru_cache(maxsize=16)
+def solver_kernel(
+    config: Config,
+    n_scan: int,
+    max_iter: int,
+    devices: int | None = None,
+):
+    """The jitted solver for a batch: (Params (batch,), t_crit, p_max, tolerance) ->
+    (p, peak at p, iterations, converged, status), each (batch,)."""
+    kernel = batched_kernel(config, devices=devices, differentiate=("peak_temp_c",))
+
+    def peak_and_status(params, prespin):
+        landing = dataclasses.replace(params.landing, prespin=prespin)
+        metrics = kernel(dataclasses.replace(params, landing=landing))[0]
+        return metrics["peak_temp_c"], metrics["status"]
+
+    def solve(params, t_crit, p_max, tolerance):
+        n = params.landing.prespin.shape[0]
+        dtype = params.landing.prespin.dtype
+        grid = jnp.linspace(0.0, 1.0, n_scan, dtype=dtype) * p_max  # (n_scan,)
+        # the scan: every row at every grid point, one batch of n * n_scan landings
+        tiled = jax.tree.map(lambda x: jnp.repeat(x, n_scan), params)
+        scanned, scanned_status = peak_and_status(tiled, jnp.tile(grid, n))
+
+        def excess_slope_status(prespin):
+            # only the pre-spin carries a tangent: every other input is a constant of the jvp
+            value, slope, status = jax.jvp(
+                lambda p: peak_and_status(params, p), (prespin,), (jnp.ones_like(prespin),),
+                has_aux=True,
+            )  # fmt: skip
+            return value - t_crit, slope, status
+
+        p, excess, iterations, status, touchdown_status = search(
+            excess_slope_status, grid, scanned.reshape(n, n_scan) - t_crit, tolerance, max_iter,
+            scanned_aux=scanned_status.reshape(n, n_scan),
+        )  # fmt: skip
+        # a safe answer holds only if the tread has stopped slipping by t_end: the peak is a
+        # max over time, so one still skidding may yet rise past t_crit (an unreachable row's
+        # peak is above it already). The search kept the status of the touchdown at its answer:
+        # a wheel the runway's water keeps from spinning up is reported as hydroplaning, however
+        # cool (pre-spin is then a question of the wheel turning at all, docs/model.md §18)
+        safe = (status == Status.SOLVED) | (status == Status.SAFE_AT_ZERO)
+        settling = (touchdown_status == Status.NOT_SETTLED) | (
+            touchdown_status == Status.HYDROPLANING
+        )
+        status = jnp.where(safe & settling, touchdown_status, status)
+        converged = safe & ~settling
+        return p, excess + t_crit, iterations, converged, status
+
+    return jax.jit(solve)
+
+
+#: the critical temperatures of rubber (reversion from about 150 degC, decomposition to about
+#: 350 degC): a t_crit outside is run, with a warning (kelvin typed as degC?)
+T_CRIT_SPEC = Spec("t_crit", 200.0, "degC", "critical peak tread temperature", -50.0, 1000.0,
+                   plausible=(80.0, 400.0), hint="kelvin typed as degC?")  # fmt: skip
+
+
+def check_options(t_crit: float, p_max: float, tolerance: float) -> tuple[float, float, float]:
+    """The solver's scalar options, checked: t_crit in [-50, 1000] degC (a warning outside its
+    plausible range), p_max in (0, 2], tolerance in (0, 0.1]."""
+    t_crit = check_scalar("t_crit", t_crit, -50.0, 1000.0)
+    warn_implausible("t_crit", t_crit, T_CRIT_SPEC)
+    return (
+        t_crit,
+        check_scalar("p_max", p_max, 0.0, 2.0, open_low=True),
+        check_scalar("tolerance", tolerance, 0.0, 0.1, open_low=True),
+    )
+
+
+def check_modes(modes: Any, where: str = "prespin_modes") -> tuple[str, ...] | None:
+    """``prespin_modes`` as a tuple of ``tyre.prespin_mode`` values, each checked (one string is
+    one mode; None stays None: the table's own); ``where`` names the option in errors."""
+    if modes is None:
+        return None
+    modes = (modes,) if isinstance(modes, str) else tuple(modes)
+    if not modes:
+        raise InputError(f"{where} is empty: give whole, rim_only or both")
+    for mode in modes:
+        check_value("tyre.prespin_mode", mode, f"{where}: ")
+    repeated = sorted({mode for mode in modes if modes.count(mode) > 1})
+    if repeated:  # each mode's rows would be solved, and written, twice
+        raise InputError(f"{where} = {','.join(modes)} names {repeated[0]} twice: give each once")
+    return modes
+
+
+def solve_table(
+    table: pd.DataFrame, options: RunOptions, *, t_crit: float, p_max: float, tolerance: float,
+    n_scan: int, max_iter: int,
+) -> dict[str, np.ndarray]:  # fmt: skip
+    """Run the solver on every row of a resolved table (rows past a stability limit are marked
+    ``unstable``; ``min_prespin`` is NaN where no pre-spin up to ``p_max`` is safe). A safe
+    answer whose tread still slips at ``numerics.t_end`` is solved again over a longer time
+    (:func:`touchdown.execution.batch.extend_unsettled`)."""
+    dtype = options.dtype
+
+    def solve(rows: pd.DataFrame) -> dict[str, np.ndarray]:
+        n = len(rows)
+        out = {
+            "min_prespin": np.full(n, np.nan),
+            "peak_temp_at_min_c": np.full(n, np.nan),
+            "iterations": np.zeros(n, np.int32),
+            "converged": np.zeros(n, bool),
+            "status": np.full(n, int(Status.UNSTABLE), np.int32),
+        }
+        parts = chunks(
+            rows, dtype=dtype, chunk_size=options.rows_per_chunk, skip=unstable_rows(rows),
+            devices=options.devices,
+        )  # fmt: skip
+        for config, index, params in parts:
+            solver = solver_kernel(config, n_scan, max_iter, options.devices)
+            result = jax.device_get(
+                solver(params, dtype.type(t_crit), dtype.type(p_max), dtype.type(tolerance))
+            )
+            for name, values in zip(RESULT_COLUMNS, result, strict=True):
+                out[name][index] = np.asarray(values)[: index.size]
+        return out
+
+    out = extend_unsettled(table, solve(table), solve)
+    # no pre-spin up to p_max is safe: there is no minimum (the peak at p_max is kept), as the
+    # rotor sizing has no height for an unreachable target
+    out["min_prespin"][out["status"] == Status.UNREACHABLE] = np.nan
+    return out
+
+
+@dataclass(frozen=True)
+class MinPrespin:
+    """The minimum pre-spin solver's settings, checked when made: what :func:`min_prespin` runs,
+    and what a sweep of it (``touchdown prespin SPEC --out DIR``) runs on every chunk."""
+
+    t_crit: float = 200.0
+    p_max: float = P_MAX
+    tolerance: float = 1e-3
+    n_scan: int = 6
+    max_iter: int = 30
+    modes: tuple[str, ...] | None = None
+
+    def __post_init__(self):
+        t_crit, p_max, tolerance = check_options(self.t_crit, self.p_max, self.tolerance)
+        object.__setattr__(self, "t_crit", t_crit)
+        object.__setattr__(self, "p_max", p_max)
+        object.__setattr__(self, "tolerance", tolerance)
+        check_count("n_scan", self.n_scan, 2, 200)
+        check_count("max_iter", self.max_iter, 1, 200)
+        object.__setattr__(self, "modes", check_modes(self.modes))
+
+    @property
+    def kind(self) -> str:
+        """The solver and its settings, as a sweep's run hash and metadata name them."""
+        settings = {"t_crit": self.t_crit, "p_max": self.p_max, "tolerance": self.tolerance,
+                    "modes": self.modes}  # fmt: skip
+        return f"min_prespin {json.dumps(settings)}"
+
+    def __call__(self, table: pd.DataFrame, options: RunOptions) -> pd.DataFrame:
+        """The solved rows of a resolved table: one block of rows per mode, in the order of
+        ``modes`` (None: the table's own), with a ``tyre.prespin_mode`` column; a bogie's axles
+        a row each (:func:`touchdown.execution.batch.axle_rows`), with the gear's answer beside
+        them."""
+        frames = []
+        positions = axle_positions(table)
+        wheels = axle_rows(table)
+        for mode in self.modes or (None,):
+            solved_table = wheels
+            if mode is not None:
+                solved_table = wheels.copy()
+                solved_table["tyre.prespin_mode"] = mode
+            if (solved_table["tyre.prespin_mode"] == "rim_only").any() and (
+                solved_table["tyre.wheel_model"] != "ring"
+            ).any():
+                raise InputError(
+                    "tyre.prespin_mode = 'rim_only' needs tyre.wheel_model = 'ring' (a rigid "
+                    "wheel has no rim apart from its tread)"
+                )
+            solved = solve_table(
+                solved_table, options, t_crit=self.t_crit, p_max=self.p_max,
+                tolerance=self.tolerance, n_scan=self.n_scan, max_iter=self.max_iter,
+            )  # fmt: skip
+            frame = prespin_frame(solved_table, solved, self.t_crit)
+            frame["gear_min_prespin"] = _gear_answer(frame, positions, len(table))
+            if "tyre.prespin_mode" not in frame.columns:
+                frame.insert(0, "tyre.prespin_mode", solved_table["tyre.prespin_mode"].to_numpy())
+            frames.append(frame)
+        return pd.concat(frames, ignore_index=True)
+
+
+def min_prespin(
+    scenarios: Any = None,
+    *,
+    t_crit: float = 200.0,
+    p_max: float = P_MAX,
+    tolerance: float = 1e-3,
+    n_scan: int = 6,
+    max_iter: int = 30,
+    prespin_modes: tuple[str, ...] | None = None,
+    uncertainty: int | None = None,
+    options: RunOptions | None = None,
+    **run: Any,
+) -> pd.DataFrame:
+    """The minimum pre-spin fraction per row (see the module docstring).
+
+    Args:
+        scenarios: rows as for :func:`touchdown.physics.simulate` (their ``prespin`` is ignored).
+        t_crit: critical peak reported tread temperature [degC].
+        p_max: largest pre-spin considered [-] (1 = tread at ground speed).
+        tolerance: on p [-].
+        n_scan: points of the coarse scan over [0, p_max] (>= 2).
+        max_iter: evaluations of the peak and its slope after the scan.
+        prespin_modes: ``tyre.prespin_mode`` values to solve for, side by side (long format, a
+            ``tyre.prespin_mode`` column); None: the preset's. ``rim_only`` needs the ring wheel.
+        uncertainty: solve for this many parameter sets drawn from what the preset does not
+            know exactly as well (:mod:`touchdown.execution.uncertainty`): ``min_prespin_q05`` /
+            ``_q50`` / ``_q95`` over the draws that are ``ok`` (solved or safe at zero), and
+            ``uncertainty_not_ok``, the share of the others (unreachable ones among them).
+        options: a :class:`~touchdown.RunOptions`, or its fields as keywords.
+
+    Returns:
+        DataFrame: the inputs, ``min_prespin``, ``peak_temp_at_min_c``, ``iterations``,
+        ``converged``, ``status`` (solved, safe_at_zero, unreachable: even ``p_max`` is too hot,
+        min_prespin NaN and the peak the one at p_max; not_converged, unstable, not_settled,
+        hydroplaning (the wheel does not spin up at the answer, docs/model.md §18): safe up
+        to ``numerics.t_end`` but the tread still skids there, so its peak may yet rise: raise
+        t_end), ``ok``, ``t_crit_c``, and ``omega0_at_min_rad_s`` = min_prespin * speed / R.
+    """
+    job = MinPrespin(t_crit, p_max, tolerance, n_scan, max_iter, prespin_modes)
+    options = run_options(options, **run)
+    options.dtype  # noqa: B018 -- a float64 request without x64 fails before any work
+    table = options.table(scenarios)
+    if uncertainty is None:
+        return landing_order(job(table, options), table)
+    exclude = given_names(scenarios, options.params, options.overrides) | {"prespin"}
+    return landing_order(with_uncertainty(
+        lambda rows: job(rows, options), table, uncertainty,
+        ("min_prespin", "peak_temp_at_min_c", "omega0_at_min_rad_s", "gear_min_prespin"),
+        preset=table.attrs.get("preset", options.preset), exclude=exclude), table)  # fmt: skip
+
+
+def _gear_answer(frame: pd.DataFrame, positions: np.ndarray, n: int) -> np.ndarray:
+    """The hottest wheel's criterion on each row of a landing: the largest ``min_prespin`` of
+    its axles (one axle: its own), NaN unless every axle is ok (a pre-spin is one for the gear;
+    each axle's peak falls as it rises, so the gear is safe from the largest of theirs on)."""
+    answer = np.full(n, -np.inf)
+    found = frame["min_prespin"].to_numpy(dtype=float)
+    failed = np.zeros(n, bool)
+    np.logical_or.at(failed, positions, ~frame["ok"].to_numpy(dtype=bool) | np.isnan(found))
+    np.maximum.at(answer, positions, np.nan_to_num(found, nan=-np.inf))
+    return np.where(failed | ~np.isfinite(answer), np.nan, answer)[positions]
+
+
+def prespin_frame(table: pd.DataFrame, solved: dict, t_crit: float) -> pd.DataFrame:
+    """Inputs (without the ignored ``prespin``) and ``axle`` beside the solver's columns."""
+    frame = table[shown_inputs(table, skip=("prespin",))].copy()
+    frame.attrs = {}
+    frame.insert(len(INPUT_NAMES) - 1, "axle", axle_column(table))  # after the inputs
+    frame["t_crit_c"] = t_crit
+    frame["min_prespin"] = solved["min_prespin"]
+    frame["omega0_at_min_rad_s"] = (
+        solved["min_prespin"] * table["speed"].to_numpy() / table["tyre.radius"].to_numpy()
+    )
+    frame["peak_temp_at_min_c"] = solved["peak_temp_at_min_c"]
+    frame["iterations"] = solved["iterations"]
+    frame["converged"] = solved["converged"].astype(bool)
+    frame["status"] = labels(solved["status"])
+    frame["ok"] = good(solved["status"])
+    frame["simulated_time_s"] = solved["simulated_time_s"]
+    return frame
+
+
+# --- robust design over a landing population ------------------------------------------------------
+
+
+def design_prespin(
+    population: Any,
+    *,
+    t_crit: float = 200.0,
+    target: float = 0.01,
+    sharpness: float = 2.0,
+    parametrisation: str = "fraction",
+    p_max: float = P_MAX,
+    max_iter: int = 30,
+    check: Any = None,
+    curve_points: int = 11,
+    options: RunOptions | None = None,
+    **run: Any,
+) -> dict[str, Any]:
+    """One pre-spin setting for a whole landing population, chosen with optax (L-BFGS).
+
+    The smooth exceedance S(x) = mean_i sigmoid((peak_i(x) - t_crit) / sharpness) of the
+    population's peak temperatures falls with the setting x; the design is the x where
+    logit S(x) = logit(target), found by minimising (logit S - logit target)^2 over
+    z = logit(x / x_max). Working with log S and log(1 - S) (log-sum-exp of log-sigmoids) keeps
+    the gradient alive where S saturates near 0 or 1: far-off landings still pull, weighted by how
+    far they are. dS/dx is one forward-mode tangent (:mod:`touchdown.studies._optimise`).
+
+    Args:
+        population: the landings (rows as for :func:`touchdown.physics.simulate`; one static
+            configuration).
+        t_crit: critical peak reported tread temperature [degC].
+        target: the exceedance P(peak > t_crit) to reach, in (0, 1).
+        sharpness: temperature scale of the smooth exceedance [K].
+        parametrisation: ``fraction`` (every landing pre-spun to x of its ground speed) or
+            ``omega`` (every wheel spun to x rad/s before touchdown: p_i = x R / v_i, at most
+            ``p_max``).
+        check: a fresh sample of landings to measure the design's exceedance on (or None).
+        options: a :class:`~touchdown.RunOptions`, or its fields as keywords.
+
+    Returns a dict: ``setting`` (x) and ``unit``, ``smooth_exceedance`` and ``exceedance`` (hard
+    indicator) on the population, ``check_exceedance`` on the fresh sample ``check`` (rows) if
+    given, ``trace`` (DataFrame: iteration, setting, loss) and ``curve`` (DataFrame: hard
+    exceedance on the population at ``curve_points`` settings over [0, x_max]).
+    """
+    t_crit, p_max, _ = check_options(t_crit, p_max, 1e-3)
+    target = check_scalar("target", target, 0.0, 1.0, open_low=True)
+    if target >= 1.0:
+        raise InputError(f"target = {target!r} is not allowed: must be in (0, 1)")
+    sharpness = check_scalar("sharpness", sharpness, 0.0, 100.0, open_low=True)
+    if parametrisation not in ("fraction", "omega"):
+        raise InputError(
+            f"parametrisation = {parametrisation!r} is not allowed: must be fraction or omega"
+        )
+    max_iter = check_count("max_iter", max_iter, 1, 1000)
+    curve_points = check_count("curve_points", curve_points, 2, 1000)
+    options = run_options(options, **run)
+    dtype = options.dtype
+    sharding = row_sharding(local_devices(options.devices))
+
+    def prepared(rows) -> tuple[Config, Any]:
+        table = options.table(rows)
+        refuse_unstable(table)
+        refuse_every_axle(table, "design_prespin: the landings")
+        config = single_config(table, "design_prespin: the landings")
+        return config, jax.device_put(params_batch(table, dtype), sharding)
+
+    config, base = prepared(population)
+    kernel = batched_kernel(config, devices=options.devices, differentiate=("peak_temp_c",))
+    ratio = np.asarray(base.landing.speed / base.tyre.radius)  # omega0 per unit pre-spin
+    x_max = p_max if parametrisation == "fraction" else p_max * float(ratio.min())
+
+    peaks = functools.partial(_peaks, kernel, parametrisation, p_max)
+    log_n = float(np.log(len(ratio)))
+    goal = float(np.log(target) - np.log1p(-target))
+
+    def setting_of(z):
+        return x_max * jax.nn.sigmoid(z)
+
+    def logit_exceedance(z):
+        u = (peaks(setting_of(z), base) - t_crit) / sharpness
+        log_s = jax.nn.logsumexp(jax.nn.log_sigmoid(u)) - log_n
+        log_not = jax.nn.logsumexp(jax.nn.log_sigmoid(-u)) - log_n
+        return log_s - log_not
+
+    loss = forward_mode_loss(logit_exceedance, lambda value: (value - goal) ** 2)
+    z, trace = jnp.asarray(0.0, dtype), []  # the middle of the range
+    for iteration, z_now, value, _ in lbfgs(loss, z, max_iter):
+        z = z_now
+        trace.append({"iteration": iteration, "setting": float(setting_of(z)), "loss": value})
+        if value < 1e-10:
+            break
+    setting = float(setting_of(z))
+    statics = (kernel, parametrisation, p_max)
+    x = jnp.asarray(setting, dtype)
+    out = {
+        "setting": setting,
+        "unit": "-" if parametrisation == "fraction" else "rad/s",
+        "parametrisation": parametrisation,
+        "target": target,
+        "smooth_exceedance": float(_smooth_exceedance(*statics, x, base, t_crit, sharpness)),
+        "exceedance": float(_exceedance(*statics, x, base, t_crit)),
+        "rows": len(ratio),
+        "trace": pd.DataFrame(trace),
+    }
+    if check is not None:
+        _, fresh = prepared(check)
+        out["check_exceedance"] = float(_exceedance(*statics, x, fresh, t_crit))
+        out["check_rows"] = int(fresh.landing.speed.shape[0])
+    grid = np.linspace(0.0, x_max, curve_points)
+    curve = [float(_exceedance(*statics, jnp.asarray(g, dtype), base, t_crit)) for g in grid]
+    out["curve"] = pd.DataFrame({"setting": grid, "exceedance": curve})
+    return out
+
+
+def _peaks(kernel, parametrisation: str, p_max: float, x, batch):
+    """The landings' peak temperatures with every one pre-spun to the setting ``x``."""
+    if parametrisation == "fraction":
+        prespin = jnp.full_like(batch.landing.prespin, x)
+    else:
+        prespin = jnp.minimum(x * batch.tyre.radius / batch.landing.speed, p_max)
+    landing = dataclasses.replace(batch.landing, prespin=prespin)
+    return kernel(dataclasses.replace(batch, landing=landing))[0]["peak_temp_c"]
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _exceedance(kernel, parametrisation, p_max, x, batch, t_crit):
+    """The share of the landings whose peak at setting ``x`` exceeds ``t_crit`` (hard)."""
+    peaks = _peaks(kernel, parametrisation, p_max, x, batch)
+    return jnp.mean((peaks > t_crit).astype(x.dtype))
+
+
+@functools.partial(jax.jit, static_argnums=(0, 1, 2))
+def _smooth_exceedance(kernel, parametrisation, p_max, x, batch, t_crit, sharpness):
+    """The smooth exceedance S(x) the design reaches its target with."""
+    peaks = _peaks(kernel, parametrisation, p_max, x, batch)
+    return jnp.mean(jax.nn.sigmoid((peaks - t_crit) / sharpness))
