@@ -21,6 +21,7 @@ from pathlib import Path
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
+from touchdown.execution.sweep import default_spec_path
 from touchdown.interfaces import plot
 
 work = Path(tempfile.mkdtemp())
@@ -50,7 +51,7 @@ print("left out:", left_out)
 # distributions).
 
 # %%
-population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
+population = td.load_spec(default_spec_path("monte_carlo"))
 rows = population.design().head(64 if SMALL else 2000)
 landings = td.simulate(rows, overrides={**population.fixed, **NUMERICS})  # the file's t_end too
 figure, dropped = plot.distribution_figure(landings, "peak_temp_c")

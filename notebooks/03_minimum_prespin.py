@@ -21,6 +21,7 @@ import numpy as np
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
+from touchdown.execution.sweep import default_spec_path
 from touchdown.interfaces import plot
 
 speeds = np.linspace(55.0, 95.0, 3 if SMALL else 9)
@@ -46,7 +47,7 @@ print("unreachable or failed, left out:", left_out)
 # 200 °C (robust design with optax).
 
 # %%
-population = td.load_spec(td.sweep.default_spec_path("monte_carlo"))
+population = td.load_spec(default_spec_path("monte_carlo"))
 landings = population.design().to_dict("records")
 size = 24 if SMALL else 256
 design = td.design_prespin(

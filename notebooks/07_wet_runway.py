@@ -21,6 +21,7 @@ import pandas as pd
 from _setup import FIGURES, NUMERICS, SMALL
 
 import touchdown as td
+from touchdown.execution.sweep import default_spec_path
 from touchdown.interfaces import plot
 
 SHOWN = ["status", "peak_temp_c", "skid_time_s", "wear_g", "friction_energy_j",
@@ -45,7 +46,7 @@ print(no_film[["peak_temp_c", "skid_time_s", "convection_loss_j"]].round(3).to_s
 # Over ground speed: `sweeps/wet.toml` (dry, damp 0.1 mm, wet 2 mm, flooded 10 mm).
 
 # %%
-spec = td.load_spec(td.sweep.default_spec_path("wet"))
+spec = td.load_spec(default_spec_path("wet"))
 design = spec.design()
 if SMALL:
     design = design[design["speed"].isin([40.0, 65.0, 90.0])]

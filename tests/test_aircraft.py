@@ -11,6 +11,7 @@ from helpers import FE, SMALL, SMALL_ARGS, SMALL_FIXED
 
 import touchdown as td
 from touchdown.core.errors import InputError
+from touchdown.execution import uncertainty
 from touchdown.inputs import aircraft as library
 from touchdown.inputs.scenarios import group_variants, unstable_rows
 from touchdown.interfaces.cli import main
@@ -189,7 +190,7 @@ def test_estimated_hardware_carries_ranges_that_intervals_draw():
     values = library.hardware(plane)
     for name, (low, high) in plane.uncertainty.items():
         assert low < values[name] < high, name
-    dist = td.uncertainty.distribution(aircraft="b737-800")
+    dist = uncertainty.distribution(aircraft="b737-800")
     draws = dist.draw(200)
     for name, (low, high) in plane.uncertainty.items():
         assert draws[name].between(low, high).all()
@@ -283,7 +284,7 @@ def test_rows_of_several_aircraft_draw_each_from_their_own_ranges():
     def job(rows):
         return pd.DataFrame({"ok": True, "inertia": rows["tyre.inertia"].to_numpy()})
 
-    out = td.uncertainty.with_uncertainty(job, table, 64, ["inertia"])
+    out = uncertainty.with_uncertainty(job, table, 64, ["inertia"])
     for i, name in enumerate(["a320-200", "b777-300er"]):
         low, high = library.load(name).uncertainty["tyre.inertia"]
         assert low <= out["inertia_q05"][i] < out["inertia_q95"][i] <= high

@@ -11,6 +11,7 @@ import pytest
 from helpers import SMALL, SMALL_FIXED, check_gradients, scenario
 
 import touchdown as td
+from touchdown.core import errors
 from touchdown.core.errors import InputError
 from touchdown.core.params import GRAVITY
 from touchdown.execution.sweep import load_spec, read_dataset, read_history, run_sweep
@@ -214,7 +215,7 @@ def test_a_refused_case_of_a_bogie_sweep_is_one_row(tmp_path, monkeypatch):
     path = tmp_path / "spec.toml"
     path.write_text(text)
     monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 2)
-    with pytest.warns(td.errors.RefusedRowsWarning, match="friction.c3 = 0.9"):
+    with pytest.warns(errors.RefusedRowsWarning, match="friction.c3 = 0.9"):
         run_sweep(load_spec(path), tmp_path / "out", chunk_size=4, devices=1, quiet=True)
     data = read_dataset(tmp_path / "out")
     assert list(zip(data["case_id"], data["axle"], data["status"], strict=True)) == [

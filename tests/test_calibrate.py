@@ -131,7 +131,7 @@ def test_a_fit_that_diverged_writes_no_parameter_file(reference_file, tmp_path, 
     diverged = types.SimpleNamespace(
         values={"tyre.inertia": math.nan}, loss=math.nan, iterations=43
     )
-    monkeypatch.setattr("touchdown.interfaces.cli.calibrate", lambda *a, **k: diverged)
+    monkeypatch.setattr("touchdown.interfaces.cli.commands.calibrate", lambda *a, **k: diverged)
     out = tmp_path / "fit.toml"
     argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
     assert main(argv) == 2
@@ -146,7 +146,7 @@ def test_ctrl_c_in_a_fit_says_how_to_go_on(reference_file, tmp_path, monkeypatch
         progress("iteration   1  loss 0.5  tyre.inertia = 40  (1.0 s)")
         raise KeyboardInterrupt
 
-    monkeypatch.setattr("touchdown.interfaces.cli.calibrate", interrupted)
+    monkeypatch.setattr("touchdown.interfaces.cli.commands.calibrate", interrupted)
     out = tmp_path / "fit.toml"
     argv = ["calibrate", str(reference_file), "--fit", "tyre.inertia", "--out", str(out)]
     assert main(argv) == 130

@@ -74,24 +74,28 @@ def test_no_layer_imports_one_above_it():
     assert len(modules) > 30  # not vacuous
 
 
-@pytest.mark.parametrize("code", [
-    "import touchdown",
-    "import touchdown; touchdown.InputError",
+@pytest.mark.parametrize("code, allowed", [
+    ("import touchdown", ()),
+    ("import touchdown; touchdown.InputError", ()),
+    ("from touchdown.interfaces.cli import main; main(['--help'])", ()),
+    ("from touchdown.interfaces.cli import main; main(['params'])", ("pandas", "pyarrow")),
+    ("from touchdown.interfaces.cli import main; main(['aircraft'])", ("pandas", "pyarrow")),
 ])  # fmt: skip
-def test_the_front_door_loads_nothing_heavy(code):
-    """`import touchdown` and `touchdown --help` load no JAX, pandas or pyarrow: they take a
-    fraction of a second (benchmarks/README.md, Start-up)."""
+def test_the_front_door_loads_nothing_heavy(code, allowed):
+    """`import touchdown` and `touchdown --help` load no JAX, pandas or pyarrow, and the listing
+    commands no JAX: each takes a fraction of a second or two (benchmarks/README.md, Start-up)."""
     script = f"""
 import sys
 try:
     {code}
 except SystemExit:
     pass
-print(",".join(sorted(m for m in {HEAVY!r} if m in sys.modules)))
+heavy = [m for m in {HEAVY!r} if m in sys.modules and m not in {allowed!r}]
+print("loaded:" + ",".join(sorted(heavy)))
 """
     done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert done.stdout.strip().splitlines()[-1:] in ([""], []), done.stdout[-300:]
+    assert done.stdout.splitlines()[-1] == "loaded:", done.stdout[-300:]
 
 
 #: the public names, each of which must keep importing and working

@@ -8,6 +8,7 @@ import pytest
 from test_sweep import GRID12, write
 
 import touchdown as td
+from touchdown.core import errors
 from touchdown.execution.store import Folder
 from touchdown.execution.sweep import load_spec, merge_dataset, read_dataset, run_sweep
 from touchdown.interfaces.cli import main
@@ -55,7 +56,7 @@ def test_resume_and_merge_on_object_storage(tmp_path, s3):
         read_dataset(uri)
     with pytest.raises(td.InputError, match="already holds parts"):
         run_sweep(spec, uri, chunk_size=4, quiet=True, shard=(1, 2))
-    with pytest.warns(td.errors.DamagedPartWarning, match="part-00000.parquet"):
+    with pytest.warns(errors.DamagedPartWarning, match="part-00000.parquet"):
         run_sweep(spec, uri, chunk_size=4, quiet=True, shard=(0, 2), resume=True)
     run_sweep(spec, uri, chunk_size=4, quiet=True, shard=(1, 2), resume=True)
     manifest = merge_dataset(uri)

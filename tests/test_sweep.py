@@ -15,6 +15,7 @@ import pytest
 from helpers import SMALL, SMALL_FIXED
 
 import touchdown as td
+from touchdown.core import errors
 from touchdown.execution.batch import SimulateJob
 from touchdown.execution.sweep import load_spec, read_dataset, run_sweep
 from touchdown.interfaces.cli import main
@@ -431,7 +432,7 @@ def test_a_damaged_part_is_named_and_resume_runs_its_rows_again(tmp_path, capsys
                                                         ".part-00001.parquet.damaged"}  # fmt: skip
     third = out / "part-00002.parquet"
     third.write_bytes(b"not parquet")
-    with pytest.warns(td.errors.DamagedPartWarning, match="part-00002.parquet .* its rows run"):
+    with pytest.warns(errors.DamagedPartWarning, match="part-00002.parquet .* its rows run"):
         run_sweep(spec, out, chunk_size=4, quiet=True, resume=True)
 
 
@@ -559,7 +560,7 @@ values = [0.5373, 0.9]
         load_spec(path)
     monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 10)
     spec = load_spec(path)
-    with pytest.warns(td.errors.RefusedRowsWarning, match="rows of case ids .* refused"):
+    with pytest.warns(errors.RefusedRowsWarning, match="rows of case ids .* refused"):
         manifest = run_sweep(spec, tmp_path / "out", chunk_size=4, quiet=True, history=(3, 4))
     frame = read_dataset(tmp_path / "out")
     refused = (frame["friction.c1"] == 0.6) & (frame["friction.c3"] == 0.9)

@@ -225,7 +225,7 @@ def test_the_shipped_presets_are_what_the_joint_fit_gives():
     them (the command in their [meta]), the fit stays within a tenth of a standard error of every
     value, and the loss falls by less than 1e-4 of itself (the fit stops when one step changes
     it by less than 1e-7 relative; ten more steps along its flattest direction gained 4.5e-5)."""
-    from touchdown.inputs.scenarios import preset_chain
+    from touchdown.inputs.presets import preset_chain
 
     meta = dict(preset_chain("b747-400-fe")[-1][1]["meta"])
     fe = td.build_table([{}], preset="b747-400-fe").iloc[0]

@@ -20,6 +20,7 @@ import numpy as np
 
 from touchdown.core.errors import InputError
 from touchdown.core.params import Config
+from touchdown.execution.cache import CACHE_ENV, default_cache_dir  # noqa: F401 (re-exported)
 
 PRECISIONS = ("float32", "float64")
 
@@ -205,21 +206,9 @@ def compile_small_loops_whole(environ=os.environ) -> bool:
 
 # --- persistent compilation cache -----------------------------------------------------------------
 
-#: environment variable naming the compilation cache folder; empty or ``off`` disables it
-CACHE_ENV = "TOUCHDOWN_CACHE_DIR"
 #: compilations faster than this are not worth a cache entry [s] (JAX's own default is 1 s; the
 #: pre-spin solver's and the turbine's smaller kernels take about that)
 CACHE_MIN_COMPILE_S = 0.5
-
-
-def default_cache_dir(environ=os.environ) -> Path | None:
-    """Where the command line keeps compiled kernels: ``$TOUCHDOWN_CACHE_DIR`` (empty or ``off``:
-    no cache), else ``$XDG_CACHE_HOME/touchdown/jax`` (``~/.cache/touchdown/jax``)."""
-    chosen = environ.get(CACHE_ENV)
-    if chosen is not None:
-        return None if chosen.strip().lower() in ("", "off") else Path(chosen).expanduser()
-    base = environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "touchdown" / "jax"
 
 
 def use_compilation_cache(cache_dir: str | Path | None | bool = None) -> Path | None:

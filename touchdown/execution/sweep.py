@@ -64,7 +64,8 @@ from touchdown.execution.options import CHUNK_SIZE, RunOptions, run_options
 from touchdown.execution.runtime import PRECISIONS, device_kind, use_precision
 from touchdown.execution.store import Folder
 from touchdown.inputs.aircraft import file_text as aircraft_file_text
-from touchdown.inputs.scenarios import build_table, check_name, unstable_rows
+from touchdown.inputs.presets import check_name
+from touchdown.inputs.scenarios import build_table, unstable_rows
 
 TOP_KEYS = {
     "name",

@@ -35,7 +35,7 @@ from touchdown.core.errors import InputError
 from touchdown.core.params import REGISTRY, TRACED_NAMES
 from touchdown.inputs import aircraft as library
 from touchdown.inputs.aircraft import DEFAULT_AIRCRAFT
-from touchdown.inputs.scenarios import (
+from touchdown.inputs.presets import (
     check_count,
     flatten_toml,
     load_param_file,

@@ -53,7 +53,8 @@ from pathlib import Path
 from typing import Any
 
 from touchdown.core.errors import InputError
-from touchdown.core.params import GRAVITY, REGISTRY, TRACED_NAMES
+from touchdown.core.registry import REGISTRY, TRACED_NAMES
+from touchdown.core.spec import GRAVITY
 
 #: the aircraft a row simulates unless it names one
 DEFAULT_AIRCRAFT = "b747-400"

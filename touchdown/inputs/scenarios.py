@@ -1,28 +1,23 @@
-"""From user input to a validated design table: presets, parameter files, overrides, rows.
+"""From user input to a validated design table: rows, the layers under them, the row checks.
 
 Every value of every row is checked against its parameter's allowed range here, before any
 computation, and a bad one raises :class:`InputError` naming the parameter, the value and the range.
 
 Resolution order for a parameter (later wins): the built-in default (the 747-400 physical
 estimate), the row's aircraft (its hardware, :mod:`touchdown.inputs.aircraft`), the preset (the
-physics
-set), the parameter file, the overrides, the row's own column. Parameters listed in
-:data:`touchdown.core.params.SURFACE_DERIVED` take the row's surface value unless one of those
-layers
-sets them; likewise ``numerics.thermal_every`` is
-:data:`touchdown.core.params.CONTACT_THERMAL_EVERY`
-for rows with ``thermal.partition = contact`` unless set. A row may give ``speed_ratio`` instead of
-``speed``: the ground speed over its aircraft's nominal touchdown speed.
+physics set, :mod:`touchdown.inputs.presets`), the parameter file, the overrides, the row's own
+column. Parameters listed in :data:`touchdown.core.params.SURFACE_DERIVED` take the row's surface
+value unless one of those layers sets them; likewise ``numerics.thermal_every`` is
+:data:`touchdown.core.params.CONTACT_THERMAL_EVERY` for rows with ``thermal.partition = contact``
+unless set. A row may give ``speed_ratio`` instead of ``speed``: the ground speed over its
+aircraft's nominal touchdown speed.
 """
 
 from __future__ import annotations
 
 import contextvars
-import difflib
-import tomllib
 import warnings
 from collections.abc import Callable, Iterable, Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -44,164 +39,18 @@ from touchdown.core.params import (
     params_from_flat,
 )
 from touchdown.inputs import aircraft as library
-from touchdown.inputs.surfaces import SURFACES, surface_values
+from touchdown.inputs.presets import (
+    SPEED_RATIO,
+    SPEED_RATIO_SPEC,
+    TEXT_INPUTS,
+    check_name,
+    check_preset_aircraft,
+    check_value,
+    load_param_file,
+    load_preset,
+)
+from touchdown.inputs.surfaces import surface_values
 from touchdown.physics import stability, thermal
-
-#: the scenario inputs that are not registry parameters: names of a runway surface, an aircraft
-#: and its gear group ("" = the one the aircraft simulates), and the speed over the aircraft's
-#: nominal touchdown speed (a row gives it instead of ``speed``)
-TEXT_INPUTS = ("surface", "aircraft", "gear_group")
-SPEED_RATIO = "speed_ratio"
-
-
-def known_names() -> tuple[str, ...]:
-    return tuple(REGISTRY) + TEXT_INPUTS + (SPEED_RATIO,)
-
-
-def check_name(name: str, where: str = "") -> None:
-    """Raise :class:`InputError` for an unknown parameter name, suggesting close ones."""
-    if name in REGISTRY or name in TEXT_INPUTS or name == SPEED_RATIO:
-        return
-    close = difflib.get_close_matches(name, known_names(), n=3)
-    hint = f" (did you mean {', '.join(close)}?)" if close else ""
-    raise InputError(f"{where}unknown parameter {name!r}{hint}; see `docs/model.md` for the list")
-
-
-def check_value(name: str, value: Any, where: str = "") -> None:
-    """Raise :class:`InputError` if ``value`` is not allowed for parameter ``name``."""
-    check_name(name, where)
-    if name == "surface":
-        if value not in SURFACES:
-            raise InputError(
-                f"{where}surface = {value!r} is not allowed: must be one of {', '.join(SURFACES)}"
-            )
-        return
-    if name == "aircraft":
-        try:
-            library.load(value)
-        except InputError as err:
-            raise InputError(f"{where}{err}") from None
-        return
-    if name == "gear_group":
-        if not isinstance(value, str):
-            raise InputError(f"{where}gear_group = {value!r} is not allowed: must be a group name")
-        return
-    if name == SPEED_RATIO:
-        problem = SPEED_RATIO_SPEC.check(value)
-    else:
-        problem = REGISTRY[name][2].check(value)
-    if problem:
-        raise InputError(where + problem)
-
-
-#: the allowed range of ``speed_ratio``
-SPEED_RATIO_SPEC = Spec(SPEED_RATIO, 1.0, "-", "ground speed / the aircraft's touchdown speed",
-                        0.0, 2.0, lo_open=True)  # fmt: skip
-
-
-def check_scalar(name: str, value: Any, low: float, high: float, *, open_low=False) -> float:
-    """A solver option in [low, high] (or (low, high]), as a float; else :class:`InputError`."""
-    left = "(" if open_low else "["
-    allowed = f"must be in {left}{low:g}, {high:g}]"
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} is not a number: {allowed}") from None
-    below = number <= low if open_low else number < low
-    if not np.isfinite(number) or below or number > high:
-        raise InputError(f"{name} = {value!r} is not allowed: {allowed}")
-    return number
-
-
-def check_count(name: str, value: Any, low: int, high: int) -> int:
-    """A solver option that is an integer in [low, high]; else :class:`InputError`."""
-    if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
-        raise InputError(
-            f"{name} = {value!r} is not allowed: must be an integer in [{low}, {high}]"
-        )
-    return value
-
-
-# --- presets and parameter files ---------------------------------------------------------------
-
-#: `default` is what users get: the fitted transferable physics (docs/model.md §16), on the row's
-#: aircraft's hardware (docs/model.md §17)
-PRESET_ALIASES = {"default": "physics"}
-#: presets renamed: the old name is refused with the new one
-RENAMED_PRESETS = {
-    "b747-400-calibrated": "is now called 'b747-400-fe'",
-    "b747-400": "is now the aircraft 'b747-400' (the default aircraft; --aircraft) with the "
-    "preset 'default' (the fitted physics)",
-}
-
-
-def preset_names() -> tuple[str, ...]:
-    files = resources.files("touchdown") / "data" / "presets"
-    names = sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
-    return tuple(names) + tuple(PRESET_ALIASES)
-
-
-def preset_chain(name: str) -> list[tuple[str, dict[str, Any]]]:
-    """A preset's TOML tables and those of the presets it builds on (``[meta] base``), base
-    first: ``[(name, parsed file), ...]``."""
-    chain: list[tuple[str, dict[str, Any]]] = []
-    while name is not None:
-        real = PRESET_ALIASES.get(name, name)
-        if real in RENAMED_PRESETS:
-            raise InputError(
-                f"preset = {name!r} {RENAMED_PRESETS[real]} (docs/model.md §16)"
-            )
-        path = resources.files("touchdown") / "data" / "presets" / f"{real}.toml"
-        if not path.is_file():
-            raise InputError(
-                f"preset = {name!r} is not known: must be one of {', '.join(preset_names())}"
-            )
-        if any(real == seen for seen, _ in chain):
-            raise InputError(f"preset {real!r}: its [meta] base chain loops back to itself")
-        data = tomllib.loads(path.read_text())
-        chain.insert(0, (real, data))
-        name = data.get("meta", {}).get("base")
-    return chain
-
-
-def load_preset(name: str) -> dict[str, Any]:
-    """Values of a named preset (dotted name -> value), over those of its ``[meta] base``."""
-    values: dict[str, Any] = {}
-    for real, data in preset_chain(name):
-        values.update(flatten_toml(data, f"preset {real!r}: "))
-    return values
-
-
-def load_param_file(path: str | Path) -> dict[str, Any]:
-    """Values of a TOML parameter file: top-level scenario inputs and ``[group]`` tables of the
-    dotted names (``[gear] wheel_mass = 184.4``). ``[meta]`` (fit records) and ``[uncertainty]``
-    (ranges of estimated values, read by :mod:`touchdown.execution.uncertainty`) are not values."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"parameter file {str(path)!r} does not exist") from None
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"parameter file {str(path)!r} is not valid TOML: {err}") from None
-    return flatten_toml(data, f"{path}: ")
-
-
-def flatten_toml(data: Mapping[str, Any], where: str) -> dict[str, Any]:
-    """The dotted values of a parsed preset or parameter file (not its ``[meta]`` or
-    ``[uncertainty]``), each checked (``where`` starts the error message)."""
-    flat: dict[str, Any] = {}
-    for key, value in data.items():
-        if key in ("meta", "uncertainty"):
-            continue
-        if isinstance(value, Mapping):
-            for sub, inner in value.items():
-                flat[f"{key}.{sub}"] = inner
-        else:
-            flat[key] = value
-    for name, value in flat.items():
-        check_value(name, value, where)
-    return flat
-
 
 # --- the table -----------------------------------------------------------------------------------
 
@@ -409,15 +258,7 @@ def _apply_aircraft(columns, rows, given, explicit, base, preset, first_row):
                     f"{text}")  # fmt: skip
             distinct[i] = (key, "")  # its rows run the aircraft's own group, not to be read
             found.append(library.hardware(library.load(key), ""))
-    bound = preset_aircraft(preset)
-    if bound is not None:
-        other = [key for key, _ in distinct if key != bound]
-        if other:
-            raise InputError(
-                f"preset = {preset!r} is the FE-equivalent set-up of aircraft {bound!r} (its "
-                f"fitted wheel and footprint are that wheel's): it runs only with aircraft = "
-                f"{bound!r}, not {other[0]!r} (docs/model.md §16)"
-            )
+    check_preset_aircraft(preset, [key for key, _ in distinct])
     index = columns["gear_group"].index
     named = [library.load(key).group(group).name for key, group in distinct]
     one = len(distinct) == 1  # the common case: broadcast, as the layers' values are
@@ -518,14 +359,6 @@ def group_variants(table: pd.DataFrame):
                 others.at[k, column] = value * theirs["mass"] / mine["mass"]
     others["gear_group"] = pd.Series(groups, dtype=object)
     return np.asarray(picks, dtype=int), np.concatenate([own, wheels]), others
-
-
-def preset_aircraft(preset: str) -> str | None:
-    """The aircraft a preset is bound to (``[meta] aircraft`` of it or its bases), or None."""
-    bound = None
-    for _, data in preset_chain(preset):
-        bound = data.get("meta", {}).get("aircraft", bound)
-    return bound
 
 
 def is_resolved(scenarios: Any) -> bool:

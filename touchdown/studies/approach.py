@@ -33,7 +33,8 @@ from touchdown.execution.batch import (
     run_table,
 )
 from touchdown.execution.options import RunOptions, run_options
-from touchdown.inputs.scenarios import check_count, check_scalar, unstable_rows
+from touchdown.inputs.presets import check_count, check_scalar
+from touchdown.inputs.scenarios import unstable_rows
 from touchdown.physics import turbine
 from touchdown.studies.prespin import P_MAX, check_options, solve_table
 

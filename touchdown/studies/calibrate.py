@@ -50,15 +50,8 @@ from touchdown.execution.batch import (
 from touchdown.execution.options import RunOptions
 from touchdown.execution.uncertainty import given_names, with_uncertainty
 from touchdown.inputs.aircraft import DEFAULT_AIRCRAFT
-from touchdown.inputs.scenarios import (
-    PRESET_ALIASES,
-    build_table,
-    check_scalar,
-    config_of,
-    load_preset,
-    plain_value,
-    static_groups,
-)
+from touchdown.inputs.presets import PRESET_ALIASES, check_scalar, load_preset
+from touchdown.inputs.scenarios import build_table, config_of, plain_value, static_groups
 from touchdown.physics.simulate import METRICS
 from touchdown.physics.tyre import with_static_footprint
 from touchdown.studies._optimise import forward_mode_loss, lbfgs

@@ -47,14 +47,8 @@ from touchdown.execution.batch import (
 from touchdown.execution.options import RunOptions, run_options
 from touchdown.execution.runtime import local_devices, row_sharding
 from touchdown.execution.uncertainty import given_names, with_uncertainty
-from touchdown.inputs.scenarios import (
-    check_count,
-    check_scalar,
-    check_value,
-    single_config,
-    unstable_rows,
-    warn_implausible,
-)
+from touchdown.inputs.presets import check_count, check_scalar, check_value
+from touchdown.inputs.scenarios import single_config, unstable_rows, warn_implausible
 from touchdown.physics._roots import search
 from touchdown.studies._optimise import forward_mode_loss, lbfgs
 
