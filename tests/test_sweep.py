@@ -268,13 +268,14 @@ def test_shard_union_equals_the_full_run(tmp_path):
 
 @pytest.mark.slow
 def test_tables_resolved_a_block_at_a_time_give_the_whole_tables_dataset(tmp_path, monkeypatch):
-    import touchdown.execution.sweep
+    import touchdown.execution.sweep.design
+    import touchdown.execution.sweep.running
 
     spec = load_spec(write(tmp_path, GRID + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
     whole = tmp_path / "whole"
     run_sweep(spec, whole, chunk_size=1, history=(4,), quiet=True)
     # blocks of 2 rows, then one 3-row chunk
-    monkeypatch.setattr(touchdown.execution.sweep, "TABLE_ROWS", 2)
+    monkeypatch.setattr(touchdown.execution.sweep.design, "TABLE_ROWS", 2)
     for chunk_size in (1, 3):
         blocks = tmp_path / f"blocks_{chunk_size}"
         run_sweep(spec, blocks, chunk_size=chunk_size, history=(4,), quiet=True)
@@ -454,7 +455,8 @@ def test_merge_checks_every_shards_parts_and_writes_the_whole_manifest(tmp_path,
 def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_path, monkeypatch):
     """design_rows(a, b) is design()[a:b] for every kind of block; a design longer than the
     full check has each block checked alone and runs the same dataset."""
-    import touchdown.execution.sweep
+    import touchdown.execution.sweep.design
+    import touchdown.execution.sweep.running
 
     text = GRID + '[sample]\nmethod = "sobol"\ncount = 4\nseed = 3\n'
     text += "[sample.bounds]\nmu = [0.5, 0.7]\n"
@@ -466,7 +468,7 @@ def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_pa
         pd.testing.assert_frame_equal(spec.design_rows(start, stop),
                                       whole.iloc[start:stop].reset_index(drop=True))  # fmt: skip
     run_sweep(spec, tmp_path / "checked", chunk_size=16, quiet=True)
-    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 10)
+    monkeypatch.setattr(touchdown.execution.sweep.design, "FULL_CHECK_ROWS", 10)
     run_sweep(load_spec(write(tmp_path, text, "long.toml")), tmp_path / "long", chunk_size=16,
               quiet=True)  # fmt: skip
     pd.testing.assert_frame_equal(read_dataset(tmp_path / "checked"),
@@ -478,7 +480,7 @@ def test_a_chunks_rows_are_decoded_from_the_spec_without_the_whole_design(tmp_pa
     with pytest.raises(td.InputError, match=r"sample.count = 20000000: a Latin hypercube is held"):
         load_spec(write(tmp_path, '[sample]\nmethod = "lhs"\ncount = 20000000\n[sample.bounds]\n'
                         "mu = [0.5, 0.7]\n", "huge.toml"))  # fmt: skip
-    monkeypatch.setattr(touchdown.execution.sweep, "CSV_MAX_ROWS", 20)
+    monkeypatch.setattr(touchdown.execution.sweep.running, "CSV_MAX_ROWS", 20)
     with pytest.raises(td.InputError, match="--csv: the run has 48 rows"):
         run_sweep(spec, tmp_path / "csv", chunk_size=16, quiet=True, csv=True)
 
@@ -545,7 +547,8 @@ def test_a_long_designs_refused_combinations_are_rows_not_a_stop(tmp_path, monke
     """C1 = 0.6 and C3 = 0.9 are each allowed (with the other's default) but not together: a
     design short enough to check whole is refused before any work; a long one (past the full
     check) writes those rows with status refused, the rest as they run alone."""
-    import touchdown.execution.sweep
+    import touchdown.execution.sweep.design
+    import touchdown.execution.sweep.running
 
     text = SMALL_FIXED + """"friction.model" = "burckhardt"
 [axes.sink_rate]
@@ -558,7 +561,7 @@ values = [0.5373, 0.9]
     path = write(tmp_path, text)
     with pytest.raises(td.InputError, match=r"row 3: friction.c3 = 0.9 makes the Burckhardt"):
         load_spec(path)
-    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 10)
+    monkeypatch.setattr(touchdown.execution.sweep.design, "FULL_CHECK_ROWS", 10)
     spec = load_spec(path)
     with pytest.warns(errors.RefusedRowsWarning, match="rows of case ids .* refused"):
         manifest = run_sweep(spec, tmp_path / "out", chunk_size=4, quiet=True, history=(3, 4))
