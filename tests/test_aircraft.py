@@ -232,6 +232,7 @@ def test_bad_aircraft_input_is_refused_naming_it(tmp_path):
         td.build_table([{}], preset="b747-400")
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_a_sweep_over_aircraft_and_speed_ratio_and_its_figures_per_aircraft(tmp_path):
     """An aircraft axis with a speed relative to each one's touchdown speed (the fleet sweep's
     form): the rows' speeds are each aircraft's, and `touchdown plot` draws each aircraft."""

@@ -127,6 +127,7 @@ def test_the_rear_axle_lands_first_and_the_rows_are_keyed_by_axle():
     assert history[0]["pitch_deg"][0] == pytest.approx(8.0)
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_a_sweep_writes_a_row_per_case_and_axle(tmp_path):
     """A sweep mixing a bogie aircraft (747-400, two axles) and a one-axle one (A320): its
     dataset has one row per (case_id, axle), equal to simulating the cases alone."""

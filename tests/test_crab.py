@@ -88,6 +88,7 @@ def test_a_negative_crab_mirrors_a_positive_one():
         np.testing.assert_allclose(out[name].iloc[1], out[name].iloc[0], rtol=1e-12, err_msg=name)
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_the_crab_runs_on_the_ring_wheel_on_water_and_refuses_nothing_on_a_rig():
     rows = [{"crab_angle": 5.0, "tyre.wheel_model": "ring"},
             {"crab_angle": 5.0, "water_depth": 0.005}]  # fmt: skip

@@ -19,6 +19,7 @@ def objects(uri):
     return folder.names("*")
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_a_sweep_on_object_storage_is_the_local_dataset(tmp_path, s3, capsys):
     spec_path = write(tmp_path, GRID12)
     spec = load_spec(spec_path)

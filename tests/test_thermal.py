@@ -241,6 +241,7 @@ def test_thermal_gradients_match_finite_differences(name):
     check_gradients(params, config, name, metrics, step=1e-6 * max(abs(x0), 1e-3), rtol=1e-3)
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_forward_mode_derivatives_in_the_prespin_match_finite_differences():
     """The fast tier's derivative check: the tangent of the peak, its smooth form and the wear
     in the pre-spin against central differences (float64, a coarse grid and a short horizon;

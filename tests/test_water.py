@@ -148,6 +148,7 @@ def test_the_film_outside_the_patch_cools_as_a_convective_half_space():
     np.testing.assert_allclose(float(taken), closed, rtol=0.01)
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_water_slows_the_spin_up_and_the_balance_holds():
     dry, wet, flooded = td.simulate(
         [{}, {"water_depth": 0.002}, {"water_depth": 0.01}],
@@ -177,6 +178,7 @@ def test_a_wheel_the_water_keeps_from_spinning_up_is_hydroplaning():
     assert np.isnan(out["skid_time_s"].iloc[0])
 
 
+@pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
 def test_the_minimum_pre_spin_reports_a_hydroplaning_wheel_as_such():
     """However cool, a wheel that does not spin up is not `safe_at_zero`."""
     settings = {**NOMINAL, "friction.hydroplaning_mu": 0.0, "water_depth": 0.02}
