@@ -206,7 +206,7 @@ def test_a_refused_case_of_a_bogie_sweep_is_one_row(tmp_path, monkeypatch):
     """Past the full check, a bogie case whose values are refused together (a Burckhardt C3
     above its C1) is one row with status refused; the others have a row per axle, as they run
     alone."""
-    import touchdown.execution.sweep
+    import touchdown.execution.sweep.design
 
     text = SMALL_FIXED + '"gear.bogie_model" = "on"\n"friction.model" = "burckhardt"\n' + """
 [axes]
@@ -215,7 +215,7 @@ def test_a_refused_case_of_a_bogie_sweep_is_one_row(tmp_path, monkeypatch):
 """
     path = tmp_path / "spec.toml"
     path.write_text(text)
-    monkeypatch.setattr(touchdown.execution.sweep, "FULL_CHECK_ROWS", 2)
+    monkeypatch.setattr(touchdown.execution.sweep.design, "FULL_CHECK_ROWS", 2)
     with pytest.warns(errors.RefusedRowsWarning, match="friction.c3 = 0.9"):
         run_sweep(load_spec(path), tmp_path / "out", chunk_size=4, devices=1, quiet=True)
     data = read_dataset(tmp_path / "out")
