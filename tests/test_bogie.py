@@ -16,22 +16,31 @@ from touchdown.core.errors import InputError
 from touchdown.core.params import GRAVITY
 from touchdown.execution.sweep import load_spec, read_dataset, read_history, run_sweep
 from touchdown.inputs import aircraft as library
-from touchdown.physics.gear import gear_step, initial_gear_state
+from touchdown.physics.gear import (
+    LINEAR_STRUT,
+    bogie_accelerations,
+    gear_step,
+    initial_gear_state,
+)
 from touchdown.physics.metrics import EXTRA_METRICS, METRICS
 
 ON = {"gear.bogie_model": "on"}
 
 
-@pytest.mark.parametrize("axles", [2, pytest.param(3, marks=pytest.mark.slow)])
-def test_a_level_bogie_gives_every_axle_the_single_wheel(axles):
+@pytest.mark.parametrize("axles, gear", [(2, "rigid"), (2, "elastic"),
+                                         pytest.param(3, "rigid", marks=pytest.mark.slow)])  # fmt: skip
+def test_a_level_bogie_gives_every_axle_the_single_wheel(axles, gear):
     """Pitch 0 and a centred pivot: every axle's tyre sees the single wheel's equations with the
-    beam's share of mass in its unsprung mass, so every metric agrees to round-off (float64)."""
+    beam's share of mass in its unsprung mass, so every metric agrees to round-off (float64).
+    With an elastic gear every axle's drag acts on the level beam with no arm (sin 0)."""
     level = {**ON, "gear.bogie_axles": axles, "gear.bogie_pitch": 0.0,
-             "gear.bogie_pivot_offset": 0.0, "sink_rate": 3.0}  # fmt: skip
+             "gear.bogie_pivot_offset": 0.0, "sink_rate": 3.0,
+             "gear.fore_aft_model": gear}  # fmt: skip
     bogie = td.simulate([level], overrides=SMALL, precision="float64")
     beam = td.build_table([level])["gear.bogie_beam_mass"].iloc[0]
     unsprung = td.build_table([{}])["gear.wheel_mass"].iloc[0]
-    single = td.simulate([{"sink_rate": 3.0, "gear.wheel_mass": unsprung + beam}],
+    single = td.simulate([{"sink_rate": 3.0, "gear.wheel_mass": unsprung + beam,
+                           "gear.fore_aft_model": gear}],
                          overrides=SMALL, precision="float64")  # fmt: skip
     assert list(bogie["axle"]) == list(range(1, axles + 1))
     assert (bogie["status"] == "ok").all()
@@ -41,25 +50,29 @@ def test_a_level_bogie_gives_every_axle_the_single_wheel(axles):
                                        atol=1e-9, err_msg=f"{name}, axle {axle + 1}")  # fmt: skip
 
 
-def _gear_run(params, axles, steps, dt):
+def _gear_run(params, axles, steps, dt, drags=None):
     def body(state, _):
-        new, _ = gear_step(state, params, dt, axles=axles)
+        new, _ = gear_step(state, params, dt, axles=axles, drags=drags)
         return new, state
 
     final, states = jax.lax.scan(body, initial_gear_state(params, axles), None, length=steps)
     return jax.tree.map(np.asarray, states), jax.tree.map(np.asarray, final)
 
 
-def test_the_beam_balances_force_and_moment_at_every_step():
+@pytest.mark.parametrize("drags", [None, (4e4, 8e4, 1.5e5)])
+def test_the_beam_balances_force_and_moment_at_every_step(drags):
     """Three axles, 8 deg of pitch, the pivot 0.3 m forward of the middle (its centre of mass
     off the pivot couples heave and pitch): at every step of 0.1 s the accelerations of the
     symplectic step satisfy, with the forces of the step's state computed here from the
     geometry, the body's balance, the beam's vertical balance (its unsprung and beam mass at
     its centre of mass) and its moment balance about the centre of mass, with the pivot's
-    horizontal reaction that holds the pivot on the strut; residuals below 1e-9 of the loads."""
+    horizontal reaction that holds the pivot on the strut; residuals below 1e-9 of the loads.
+    ``drags``: aft loads at the axles (an elastic gear's, docs/model.md §21), which the pivot's
+    reaction also takes."""
     params, _ = scenario({**ON, "gear.bogie_axles": 3, "gear.bogie_pivot_offset": 0.3})
     dt, steps, n = 1e-5, 10_000, 3
-    states, _ = _gear_run(params, n, steps + 1, dt)
+    states, _ = _gear_run(params, n, steps + 1, dt, None if drags is None else np.array(drags))
+    drag = np.zeros(n) if drags is None else np.array(drags)
     p = jax.tree.map(float, params)
     g = p.gear
     # state k and the accelerations that carried it to state k + 1
@@ -85,7 +98,7 @@ def test_the_beam_balances_force_and_moment_at_every_step():
         g.wheel_mass * np.mean((x - centre) ** 2))  # fmt: skip
     down = az - centre * (np.cos(th) * alpha - np.sin(th) * w**2)  # the centre of mass's
     forward = -centre * (np.sin(th) * alpha + np.cos(th) * w**2)
-    reaction = mass * forward  # the pivot's horizontal force on the beam
+    reaction = mass * forward + drag.mean()  # the pivot's horizontal force on the beam
     scale = loads.max()
     assert scale > 1e5 and loads[-1].min() > 0  # every axle on the runway by the end
 
@@ -95,6 +108,7 @@ def test_the_beam_balances_force_and_moment_at_every_step():
         ((x - centre) * loads).mean(axis=1) * np.cos(th)
         + strut * centre * np.cos(th)
         + reaction * centre * np.sin(th)
+        + np.mean((x - centre) * drag) * np.sin(th)  # aft at the axles, forward of the centre
         + trimmer
     )
     for name, residual in (("body", body), ("vertical", vertical), ("moment", moment)):
@@ -125,6 +139,27 @@ def test_the_rear_axle_lands_first_and_the_rows_are_keyed_by_axle():
     assert (load[time < contact - 1e-3] == 0).all() and (load[time > contact + 1e-3] > 0).all()
     assert history[1]["load_n"][1] > 0  # the rear axle carries load from the first step
     assert history[0]["pitch_deg"][0] == pytest.approx(8.0)
+
+
+def test_an_elastic_gears_drags_pitch_one_beam_for_every_row():
+    """With an elastic gear every row spins every axle's wheel, so each row's beam is the same:
+    the front's and the rear's histories of pitch and body agree exactly. On the tilted beam at
+    touchdown an aft load at the (low) rear axle turns it nose-down; the hot tread's friction,
+    which every axle's wheel would need its own tread for, is refused in one line."""
+    elastic = {**ON, "sink_rate": 2.5, "gear.fore_aft_model": "elastic"}
+    front, rear = td.simulate_history([elastic], every=1, overrides=SMALL)
+    for name in ("pitch_deg", "body_m", "time_s"):
+        np.testing.assert_array_equal(front[name], rear[name], err_msg=name)
+    assert not np.array_equal(front["drag_load_n"], rear["drag_load_n"])
+
+    params, _ = scenario({**ON, "gear.bogie_axles": 2})
+    state = initial_gear_state(params, 2)
+    without = bogie_accelerations(state, params, LINEAR_STRUT, 2)[2]
+    with_drag = bogie_accelerations(state, params, LINEAR_STRUT, 2, np.array([0.0, 2e5]))[2]
+    assert with_drag < without  # front up is positive: the rear's drag turns it nose-down
+    with pytest.raises(InputError, match=r"friction.temperature_model = 'exponential' is not "
+                                         r"allowed with gear.bogie_model = 'on'"):  # fmt: skip
+        td.build_table([{**elastic, "friction.temperature_model": "exponential"}])
 
 
 @pytest.mark.slow  # over 10 s: the fast tier keeps a shorter test of the same module
@@ -190,16 +225,23 @@ def test_an_aircraft_file_gives_its_bogie_and_refuses_a_bad_one(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["gear.bogie_pitch", "gear.pitch_damping"])
-def test_the_front_axles_gradients_match_finite_differences(name):
+@pytest.mark.parametrize("name, gear, step", [("gear.bogie_pitch", "rigid", 1e-4),
+                                              ("gear.pitch_damping", "rigid", 1e-4),
+                                              ("gear.bogie_pitch", "elastic", 1e-5)])  # fmt: skip
+def test_the_front_axles_gradients_match_finite_differences(name, gear, step):
     """The front axle's friction work and landing time depend smoothly on the tilt and the
-    trimmer: forward mode against central differences, reverse against forward. Without the
-    tyre's damper: its force c_t delta' jumps at first contact, an event whose time moves with
-    the tilt, which differentiating the fixed steps leaves out (docs/model.md §20)."""
-    params, config = scenario({**ON, "gear.axle": 1, "tyre.vertical_damping": 0.0}, **SMALL)
+    trimmer: forward mode against central differences, reverse against forward (with the
+    elastic gear, through every axle's drag on the beam). Without the tyre's damper: its force
+    c_t delta' jumps at first contact, an event whose time moves with the tilt, which
+    differentiating the fixed steps leaves out (docs/model.md §20). The elastic gear's slip
+    changes sign as the axle springs back, and the friction power's floor at 0 is a kink in
+    such a step: a relative step of 1e-4 straddles one (the difference is then 0.4 % off),
+    1e-5 does not (within 2e-5 of forward mode)."""
+    params, config = scenario({**ON, "gear.axle": 1, "tyre.vertical_damping": 0.0,
+                               "gear.fore_aft_model": gear}, **SMALL)  # fmt: skip
     x0 = float(td.params_to_flat(params)[name])
     metrics = ("friction_energy_j", "contact_time_s")
-    check_gradients(params, config, name, metrics, step=1e-4 * abs(x0), rtol=1e-4)
+    check_gradients(params, config, name, metrics, step=step * abs(x0), rtol=1e-4)
 
 
 @pytest.mark.slow

@@ -222,6 +222,20 @@ def check_axle(table: pd.DataFrame, first_row: int) -> None:
         f"{axles[i]:g}: must be 0 (every axle) or in [1, {axles[i]:g}]"))  # fmt: skip
 
 
+def check_beam_drag(table: pd.DataFrame, first_row: int) -> None:
+    """An elastic gear's bogie spins every axle's wheel to pitch its beam with their drags
+    (docs/model.md §21), but each row heats its own axle's tread only: a friction that reads
+    the tread's temperature would need every axle's."""
+    pitched = ((table["gear.bogie_model"] == "on") & (table["gear.bogie_axles"] > 1) & (
+        table["gear.fore_aft_model"] == "elastic")).to_numpy()  # fmt: skip
+    hot = (table["friction.temperature_model"] != "off").to_numpy()
+    refuse(np.flatnonzero(pitched & hot), lambda i: (
+        f"row {first_row + i}: friction.temperature_model = 'exponential' is not allowed with "
+        "gear.bogie_model = 'on' and gear.fore_aft_model = 'elastic' (every axle's drag pitches "
+        "the beam, and only the row's own axle has a tread temperature): use "
+        "friction.temperature_model = 'off', or gear.fore_aft_model = 'rigid'"))  # fmt: skip
+
+
 def check_burckhardt(table: pd.DataFrame, first_row: int) -> None:
     """Burckhardt's mu is concave in lambda and 0 at lambda = 0, so it is >= 0 on [0, 1] exactly
     when it is at full slip: C1 (1 - exp(-C2)) >= C3. Below, friction would drive the slip."""

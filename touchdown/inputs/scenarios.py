@@ -36,6 +36,7 @@ from touchdown.inputs.checks import (
     REFUSED,
     _bad_rows,
     check_axle,
+    check_beam_drag,
     check_burckhardt,
     check_column,
     check_water,
@@ -211,6 +212,7 @@ def _build_table(scenarios, preset, params, overrides, aircraft, first_row) -> p
     check_burckhardt(table, first_row)
     check_water(table, first_row)
     check_axle(table, first_row)
+    check_beam_drag(table, first_row)
     warn_implausible_columns(table, first_row)
     warn_ignored(table, caller, first_row)
     table.attrs["set"] = sorted(explicit | set(rows.columns))

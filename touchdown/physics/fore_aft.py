@@ -9,9 +9,8 @@ gear's bending stiffness k and damping c, with an effective mass m (the unsprung
 
 The axle's ground speed is v - x', so the slip, the heat and the wear feel the compliance; the
 gear carries the drag k x + c x' (aft positive), which swings forward once the tyre grips and
-the bent gear springs back. On a bogie each row's axle has its own fore-aft mode; the drag's
-pitching moment on the beam is not modelled.
-"""
+the bent gear springs back. On a bogie each axle has its own fore-aft mode, and the elastic
+gear's axle loads pitch the beam (:class:`touchdown.physics.bogie.AxleWheels`)."""
 
 from __future__ import annotations
 
@@ -36,6 +35,9 @@ class AxleMotion:
 @component("gear.fore_aft_model", "rigid")
 class RigidGear:
     """No fore-aft freedom."""
+
+    #: its drag acts on a bogie's beam (docs/model.md §21): no, the beam feels vertical forces
+    loads_beam = False
 
     def initial(self, zero):
         """The option's part of the scan's state: none."""
@@ -77,6 +79,8 @@ class RigidGear:
 @component("gear.fore_aft_model", "elastic")
 class ElasticGear:
     """The axle on the gear's fore-aft spring and damper."""
+
+    loads_beam = True
 
     def initial(self, zero):
         """At rest at touchdown: the airframe's speed, unbent."""

@@ -179,16 +179,19 @@ def beam_inertia(params: Params, axles: int):
     return mass, centre, inertia
 
 
-def bogie_accelerations(state: GearState, params: Params, strut, axles: int):
+def bogie_accelerations(state: GearState, params: Params, strut, axles: int, drags=None):
     """(body, pivot [m/s^2], pitch [rad/s^2] accelerations, tyre loads ``(axles,)`` [N]) of a
     bogie, per wheel of an axle (docs/model.md §20). Lagrange's equations of the beam with its
     pivot sliding vertically, for z_p (down) and theta (front up):
 
         mu z_p'' - mu x_c (cos(theta) theta'' - sin(theta) theta'^2) = mu g + S - mean(F_i)
         I_p theta'' - mu x_c cos(theta) z_p'' = -mu g x_c cos(theta)
-                                                + mean(F_i x_i) cos(theta) + M_t
+                                                + mean(F_i x_i) cos(theta)
+                                                + mean(D_i x_i) sin(theta) + M_t
 
-    with M_t = -k (theta - theta_0) - c theta' the pitch trimmer's moment."""
+    with M_t = -k (theta - theta_0) - c theta' the pitch trimmer's moment and D_i ``drags``
+    ``(axles,)`` [N], the fore-aft loads the axles put on the beam (aft positive; None: none,
+    the beam feels vertical forces only, docs/model.md §21)."""
     g = params.gear
     delta, rate = deflections(state, params, axles)
     loads = spring_load(delta, rate, params)
@@ -203,6 +206,8 @@ def bogie_accelerations(state: GearState, params: Params, strut, axles: int):
     x = axle_positions(params, axles)
     heave = mass * GRAVITY + push - jnp.mean(loads) - mass * centre * sin * state.pitch_rate**2
     turn = (jnp.mean(loads * x) - mass * GRAVITY * centre) * cos + trimmer
+    if drags is not None:  # an aft load at an axle below the pivot pitches the beam nose-down
+        turn = turn + jnp.mean(drags * x) * sin
     coupling = mass * centre * cos
     det = mass * inertia - coupling * coupling
     pivot_accel = (inertia * heave + coupling * turn) / det
@@ -210,8 +215,11 @@ def bogie_accelerations(state: GearState, params: Params, strut, axles: int):
     return body_accel, pivot_accel, pitch_accel, loads
 
 
-def _bogie_step(state: GearState, params: Params, dt, strut, axles: int):
-    body_accel, pivot_accel, pitch_accel, loads = bogie_accelerations(state, params, strut, axles)
+def bogie_step(state: GearState, params: Params, dt, strut, axles: int, drags=None):
+    """One symplectic Euler step of a bogie (:func:`bogie_accelerations`): (new state, every
+    axle's tyre load ``(axles,)`` [N] used in it)."""
+    accelerations = bogie_accelerations(state, params, strut, axles, drags)
+    body_accel, pivot_accel, pitch_accel, loads = accelerations
     body_velocity = state.body_velocity + dt * body_accel
     pivot_velocity = state.axle_velocity + dt * pivot_accel
     pitch_rate = state.pitch_rate + dt * pitch_accel
@@ -223,7 +231,7 @@ def _bogie_step(state: GearState, params: Params, dt, strut, axles: int):
         pitch=state.pitch + dt * pitch_rate,
         pitch_rate=pitch_rate,
     )
-    return new, loads[own_axle(params, axles)]
+    return new, loads
 
 
 def gear_step(
@@ -234,19 +242,21 @@ def gear_step(
     axle_clamped: bool = False,
     strut=LINEAR_STRUT,
     axles: int = 1,
+    drags=None,
 ):
     """One semi-implicit (symplectic) Euler step of length ``dt`` [s].
 
     Velocities are updated with the forces at the current positions, then positions with the new
     velocities. ``axle_clamped`` holds delta = 0 (the test of the body on the strut alone).
     ``strut``: the oleo (:class:`LinearStrut`, :class:`PolytropicStrut`). ``axles`` > 1: a
-    bogie (:func:`bogie_accelerations`).
+    bogie (:func:`bogie_accelerations`, its axles' fore-aft loads ``drags``).
 
     Returns:
         (new state, the row's own tyre load F_R [N] used in this step).
     """
     if axles > 1:
-        return _bogie_step(state, params, dt, strut, axles)
+        new, loads = bogie_step(state, params, dt, strut, axles, drags)
+        return new, loads[own_axle(params, axles)]
     load = tyre_load(state, params)
     push = strut.force(state, params)
     body_weight = params.landing.mass * (1.0 - params.gear.lift_fraction) * GRAVITY

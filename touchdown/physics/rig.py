@@ -48,7 +48,10 @@ class Touchdown:
 
     def advance(self, state, radius, params: Params, model: Model, factor, lateral):
         """One dt of gear and spin: (gear, load [N] of the step, tread speed, rim speed
-        [rad/s], twist [rad], friction force [N], the axle's fore-aft motion)."""
+        [rad/s], twist [rad], friction force [N], the axle's fore-aft motion, every axle's
+        wheel where their drags pitch a bogie's beam (else None))."""
+        if state.wheels is not None:
+            return model.layout.advance(state, params, model, factor, lateral)
         dt = model.config.dt
         gear, load = gear_step(state.gear, params, dt, strut=model.strut, axles=model.layout.axles)
         wheel = (state.omega, state.rim_omega, state.twist)
@@ -58,7 +61,7 @@ class Touchdown:
             wheel, load, radius, params, model, torque, factor, lateral, axle
         )
         fore_aft = model.fore_aft.update(state.fore_aft, velocity, dt)
-        return gear, load, omega, rim, twist, force, fore_aft
+        return gear, load, omega, rim, twist, force, fore_aft, None
 
 
 @component("rig.mode", "on")
@@ -87,4 +90,4 @@ class Rig:
         load = params.rig.load
         slip_speed = params.landing.speed - radius * state.omega
         force = load * scaled(force_per_load(slip_speed, params, model), factor)
-        return state.gear, load, state.omega, state.omega, state.twist, force, state.fore_aft
+        return state.gear, load, state.omega, state.omega, state.twist, force, state.fore_aft, None

@@ -102,6 +102,7 @@ class State:
     contact: Any  # model.layout's: a bogie axle's first contact
     fore_aft: Any  # model.fore_aft's: the elastic axle's motion
     decomposition: Any  # model.decomposition's: the top cells' remaining rubber
+    wheels: Any  # model.layout's: every axle's wheel, where their drags pitch a bogie's beam
 
     def held(self, held: frozenset) -> State:
         """This state with the summaries named in ``held`` made constants to JAX."""
@@ -166,6 +167,7 @@ def _initial_state(params: Params, model: Model, cells) -> State:
         contact=model.layout.initial(deflection0, zero),
         fore_aft=model.fore_aft.initial(zero),
         decomposition=model.decomposition.initial(model.config.n_theta, zero),
+        wheels=model.layout.initial_wheels(omega0, rim0, zero, model),
     )  # fmt: skip
 
 
@@ -190,9 +192,8 @@ def _mechanical_step(state: State, params: Params, model: Model, held=frozenset(
     factor = model.hot.factor(state.contact_temp, params)
     along, across = model.lateral.ground(time + 0.5 * dt, params)  # the step's mid-point
     lateral = None if along is None else (along, across)
-    gear_new, load, omega_new, rim_new, twist_new, friction_force, fore_aft = model.drive.advance(
-        state, radius, params, model, factor, lateral
-    )
+    advanced = model.drive.advance(state, radius, params, model, factor, lateral)
+    gear_new, load, omega_new, rim_new, twist_new, friction_force, fore_aft, wheels = advanced
     omega_mid = 0.5 * (state.omega + omega_new)
     # an elastic gear's axle moves aft at u: its ground speed is the ground's less u
     axle_mid = model.fore_aft.velocity_mid(state.fore_aft, fore_aft)
@@ -252,6 +253,7 @@ def _mechanical_step(state: State, params: Params, model: Model, held=frozenset(
         side=side,
         contact=model.layout.update(state.contact, time, dt, deflection, deflection_new),
         fore_aft=fore_aft,
+        wheels=wheels,
     )
     return new.held(held)
 
