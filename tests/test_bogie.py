@@ -27,8 +27,9 @@ from touchdown.physics.metrics import EXTRA_METRICS, METRICS
 ON = {"gear.bogie_model": "on"}
 
 
-@pytest.mark.parametrize("axles, gear", [(2, "rigid"), (2, "elastic"),
-                                         pytest.param(3, "rigid", marks=pytest.mark.slow)])  # fmt: skip
+@pytest.mark.parametrize(
+    "axles, gear", [(2, "rigid"), (2, "elastic"), pytest.param(3, "rigid", marks=pytest.mark.slow)]
+)
 def test_a_level_bogie_gives_every_axle_the_single_wheel(axles, gear):
     """Pitch 0 and a centred pivot: every axle's tyre sees the single wheel's equations with the
     beam's share of mass in its unsprung mass, so every metric agrees to round-off (float64).
