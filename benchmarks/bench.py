@@ -585,21 +585,22 @@ def design(args) -> dict:
     takes (a block of them is all a sweep holds); and for a 10^8-row grid, the check of its
     blocks and the decoding of one chunk's rows from their case ids."""
     from touchdown.execution import sweep
+    from touchdown.execution.sweep import design
 
     axes = {
         "sink_rate": {"range": [0.5, 5.0, 100]},
         "speed": {"range": [55.0, 95.0, 100]},
         "prespin": {"range": [0.0, 1.0, 100]},
     }
-    spec = sweep.SweepSpec("design", "", "", "", blocks=tuple(sweep._axes(axes, "")))
-    tables = sweep._DesignTables(spec, spec.chunk_size)
+    spec = sweep.SweepSpec("design", "", "", "", blocks=tuple(design._axes(axes, "")))
+    tables = design._DesignTables(spec, spec.chunk_size)
     check_s = _best(tables.check, min(args.repeats, 2))
     block = tables.rows(slice(0, tables.block_rows))
     # a 10^8-row grid (100 000 speeds x 1 000 sink rates): longer than the full check, so each
     # axis is checked alone and the first table block resolved; a chunk's rows are decoded
     huge = {"speed": {"range": [50.0, 90.0, 100_000]}, "sink_rate": {"range": [0.5, 5.0, 1000]}}
-    long = sweep.SweepSpec("long", "", "", "", blocks=tuple(sweep._axes(huge, "")))
-    long_s = _best(sweep._DesignTables(long, long.chunk_size).check, min(args.repeats, 2))
+    long = sweep.SweepSpec("long", "", "", "", blocks=tuple(design._axes(huge, "")))
+    long_s = _best(design._DesignTables(long, long.chunk_size).check, min(args.repeats, 2))
     def decode():
         long.design_rows(50_000_000, 50_000_000 + long.chunk_size)
 
