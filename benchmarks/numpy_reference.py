@@ -79,6 +79,24 @@ def _friction_raw(vs, p, model, fm):
     return mu * th, dmu * th + mu * dth
 
 
+def _mean_overlap(start, travel, arc, half):
+    """Each column's overlap with the patch [-half, half], averaged over its start moving from
+    ``start`` through ``travel`` (>= 0): the overlap is linear in the start between its four
+    corners, so the trapezoid rule between the corners that fall inside the travel is exact."""
+
+    def overlap(s):
+        return np.maximum(np.minimum(s + arc, half) - np.maximum(s, -half), 0.0)
+
+    if travel == 0:
+        return overlap(start)
+    end = start + travel
+    corners = np.sort(np.array([-half - arc, -half, half - arc, half], dtype=start.dtype))
+    points = np.vstack([start, np.clip(corners[:, None], start, end), end])  # (6, n_theta)
+    values = overlap(points)
+    total = (0.5 * (values[:-1] + values[1:]) * np.diff(points, axis=0)).sum(axis=0)
+    return total / travel
+
+
 def _patch(load, p, fm=math):
     """Contact area, length of the elliptic footprint (width capped at the tyre width)."""
     area = max(load, 0.0) / p["inflation_pressure"]
@@ -260,7 +278,8 @@ def simulate(p: dict, precision: str = "float64") -> dict:
     lse_max, lse_sum, hot = t0, 0.0, t0
     step = 0
     for _ in range(n_thermal):
-        heat = area_dt = length_dt = rotation_dt = slip_work = 0.0
+        heat = area_dt = length_dt = slip_work = 0.0
+        phi_start = phi
         for _ in range(every):
             time = step * dt
             load = load_of(d, vd)
@@ -318,7 +337,6 @@ def simulate(p: dict, precision: str = "float64") -> dict:
             heat += dt * power
             area_dt += dt * area
             length_dt += dt * length
-            rotation_dt += dt * (phi + 0.5 * dt * omega_mid)
             slip_work += dt * load * water.factor(vs_mid)[0] * abs(vs_mid)
             if water.on and water.lift(vs_mid)[0] >= 1.0:
                 out["hydroplaning_time_s"] += dt
@@ -327,13 +345,14 @@ def simulate(p: dict, precision: str = "float64") -> dict:
             step += 1
 
         # one tread step with the means over the interval
-        area, length, rotation = area_dt / dt_th, length_dt / dt_th, rotation_dt / dt_th
+        area, length = area_dt / dt_th, length_dt / dt_th
         flux = heat / dt_th / area if area != 0 else 0.0
         half = 0.5 * min(length, 0.5 * circumference)
-        start = (big_r * rotation + 0.5 * circumference) % circumference + arc * columns
+        low, travel = min(phi_start, phi), big_r * abs(phi - phi_start)
+        start = (big_r * low + 0.5 * circumference) % circumference + arc * columns
         start = np.where(start >= circumference, start - circumference, start)
         start -= 0.5 * circumference
-        overlap = np.maximum(np.minimum(start + arc, half) - np.maximum(start, -half), 0.0)
+        overlap = _mean_overlap(start, travel, arc, half)
         total = overlap.sum()
         share = overlap / total if total != 0 else np.zeros(n_theta, dtype)
         under = area * share / (arc * strip)  # share of each column's strip under the patch
@@ -358,9 +377,10 @@ def simulate(p: dict, precision: str = "float64") -> dict:
         new = field.copy()
         new[:-1] -= dt_th * down / cap[:-1, None]
         new[1:] += dt_th * down / cap[1:, None]
-        # surface cell: explicit in the field, implicit in its own runway uptake
-        new[0] = (new[0] + dt_th * (source - convection) / cap[0]) / (1.0 + dt_th * uptake / cap[0])
-        into = source - uptake * new[0]
+        # surface cell: explicit in the field, its runway uptake at the step's mean temperature
+        gain = source - convection - 0.5 * uptake * field[0]
+        new[0] = (new[0] + dt_th * gain / cap[0]) / (1.0 + 0.5 * dt_th * uptake / cap[0])
+        into = source - 0.5 * uptake * (field[0] + new[0])
         field = new
         surface = field[0] + (into - convection) * cells[0] / (2.0 * kr)
         reported = _window_mean(weights @ field, 0.5 * report_length / arc)

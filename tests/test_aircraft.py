@@ -95,13 +95,15 @@ def test_the_loaded_radius_agrees_with_the_data_books_static_loaded_radius():
     assert len(checked) >= 6
 
 
-#: the pre-library results (git 1564962) of the 747-400 on its two presets, float64:
-#: td.simulate([{"prespin": 0.0}, {"prespin": 0.5, "sink_rate": 1.0}], preset=P, precision=...)
+#: the 747-400 on its two presets, float64, as the pre-library code (git 1564962) gave them,
+#: re-recorded once when the thermal step changed (git 1affbbe, 40 sub-steps with a trapezoidal
+#: runway uptake: the friction work is the same to the last digit, the mechanics do not read
+#: it): td.simulate([{"prespin": 0.0}, {"prespin": 0.5, "sink_rate": 1.0}], preset=P, ...)
 BEFORE = {
-    "default": [(81.5168993021881, 11.161393557266774, 262077.78137159967),
-                (30.728862513324405, 2.4064435873295618, 64996.40113718911)],
-    FE: [(280.23093665727, 58.166407001559456, 953682.382189521),
-         (187.0499952579619, 34.693605345958446, 680310.7858156625)],
+    "default": [(81.56798167197235, 11.159961409740513, 262077.78137159967),
+                (30.764537429696734, 2.4066347807253465, 64996.40113718911)],
+    FE: [(280.22951647591344, 58.166357821766326, 953682.382189521),
+         (187.04903437970435, 34.69357444967012, 680310.7858156625)],
 }  # fmt: skip
 
 

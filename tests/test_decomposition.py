@@ -162,15 +162,18 @@ def test_only_the_top_cells_react():
 
 
 def test_decomposed_mass_converges_under_refinement():
-    """Halving the surface cell and the thermal step moves the decomposed mass by less than
-    refining once more: convergence, and the default within 15 % of the finest (the surface's
-    first-order coupling, docs/model.md §8, sets the rate)."""
+    """The default grid's decomposed mass within 5 % of a refined run's (the issue's tolerance;
+    measured 2.5 % against a 2.5 um surface cell), each halving of the surface cell moving it by
+    less than 2 % (measured 1.2 and 1.4 %: the surface's first-order grid error, docs/model.md
+    §8, sets the rate, not yet in its asymptotic range), and the thermal step alone, 40 against
+    5 sub-steps, by less than 1 % (measured 0.45 %)."""
     grids = [{}, {"numerics.dz0": 5e-6, "numerics.thermal_every": 10},
-             {"numerics.dz0": 2.5e-6, "numerics.thermal_every": 5}]  # fmt: skip
-    values = [td.simulate([{}], overrides={**ON, **g}).iloc[0]["decomposed_g"] for g in grids]
-    first, second = abs(values[1] - values[0]), abs(values[2] - values[1])
-    assert second < first
-    assert values[0] == pytest.approx(values[2], rel=0.15)
+             {"numerics.dz0": 2.5e-6, "numerics.thermal_every": 5}, {"numerics.thermal_every": 5}]
+    out = td.simulate([{**ON, **g} for g in grids])
+    default, half, quarter, steps = out["decomposed_g"]
+    assert default == pytest.approx(quarter, rel=0.05)
+    assert half == pytest.approx(default, rel=0.02) and quarter == pytest.approx(half, rel=0.02)
+    assert default == pytest.approx(steps, rel=0.01)
 
 
 @pytest.mark.slow

@@ -114,10 +114,13 @@ def test_rigid_gear_carries_the_friction_force():
     springs forward (the spring-back is most of the spin-up drag, NACA TN 863's picture)."""
     frame = td.simulate({"prespin": [0.0]}, aircraft="b747-400")
     elastic = td.simulate({"prespin": [0.0]}, aircraft="b747-400", overrides=ELASTIC)
-    history = td.simulate_history({"prespin": [0.0]}, aircraft="b747-400", every=1)
+    # the history samples every thermal step: 20 mechanical steps (the mechanics, with a cold
+    # tread's friction, do not depend on the thermal step)
+    history = td.simulate_history({"prespin": [0.0]}, aircraft="b747-400", every=1,
+                                  overrides={"numerics.thermal_every": 20})  # fmt: skip
     assert frame["max_fore_aft_deflection_m"].iloc[0] == 0.0
     friction = np.asarray(history[0]["friction_force_n"])
-    assert frame["peak_drag_n"].iloc[0] >= friction.max()  # the history samples every 40 steps
+    assert frame["peak_drag_n"].iloc[0] >= friction.max()
     assert frame["peak_drag_n"].iloc[0] == pytest.approx(friction.max(), rel=1e-3)
     assert elastic["peak_drag_n"].iloc[0] > frame["peak_drag_n"].iloc[0]
     assert elastic["peak_spring_back_n"].iloc[0] > 0.5 * elastic["peak_drag_n"].iloc[0]

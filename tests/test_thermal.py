@@ -55,16 +55,39 @@ def test_semi_infinite_slab_under_constant_flux():
 
 
 def test_rolling_wheel_heats_every_column_alike_and_a_skid_only_the_patch():
+    """Steps of a turning wheel's column means (each over its step's sweep) that make up one
+    turn heat every column exactly alike: their sum is the overlap's integral over the turn (a
+    mean at each step's mid angle left up to 5 % between columns). A still wheel heats the
+    patch's columns only."""
     params, _ = scenario()
-    n_theta, length, dphi = 256, 0.5, 0.0121  # one thermal step at 121 rad/s
-    turns = np.arange(round(2 * math.pi / dphi)) * dphi
-    share = jax.vmap(lambda phi: thermal.column_weights(phi, length, params, n_theta)[0])(turns)
-    per_column = np.asarray(jnp.sum(share, axis=0)) / turns.size
-    np.testing.assert_allclose(per_column, 1.0 / n_theta, rtol=0.05)
-    still, _, arc = thermal.column_weights(jnp.asarray(0.3), length, params, n_theta)
+    n_theta, length, steps = 256, 0.5, 519  # 0.0121 rad a step: 0.4 ms at 30 rad/s
+    dphi = 2 * math.pi / steps
+    turns = np.arange(steps) * dphi
+    share = jax.vmap(lambda phi: thermal.column_weights(phi, dphi, length, params, n_theta)[0])(
+        turns
+    )
+    per_column = np.asarray(jnp.sum(share, axis=0)) / steps
+    np.testing.assert_allclose(per_column, 1.0 / n_theta, rtol=1e-9)
+    still, _, arc = thermal.column_weights(jnp.asarray(0.3), 0.0, length, params, n_theta)
     heated = np.flatnonzero(np.asarray(still) > 0)
     assert heated.size <= math.ceil(length / float(arc)) + 1
     np.testing.assert_allclose(float(jnp.sum(still)), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("sweep", [0.05, -0.04, 0.2, 1e-9])
+def test_a_columns_overlap_is_its_mean_over_the_steps_turn(sweep):
+    """The closed form of the mean overlap over a step's sweep against a 4001-point quadrature
+    of the still wheel's overlap (its error, 1e-6 m, is the quadrature's), summing to L; its
+    derivative in the sweep is finite where the wheel stands still."""
+    radius, length, n = jnp.asarray(0.65), jnp.asarray(0.5), 256
+    mean = thermal.patch_overlap(jnp.asarray(1.7), jnp.asarray(sweep), length, radius, n)
+    quadrature = np.mean([np.asarray(thermal.patch_overlap(jnp.asarray(1.7 + f * sweep), 0.0,
+                                                             length, radius, n))
+                          for f in np.linspace(0.0, 1.0, 4001)], axis=0)  # fmt: skip
+    np.testing.assert_allclose(mean, quadrature, atol=2e-6)
+    np.testing.assert_allclose(float(jnp.sum(mean)), 0.5, rtol=1e-12)
+    slope = jax.grad(lambda d: thermal.patch_overlap(1.7, d, length, radius, n)[100])(0.0)
+    assert np.isfinite(slope)
 
 
 @pytest.mark.parametrize("n", [pytest.param(8, marks=pytest.mark.slow), 17,
@@ -135,8 +158,7 @@ def test_partition_options_agree_with_each_other(small):
         {"thermal.partition": "contact", "thermal.runway_conductivity": 1e-12},
         {"thermal.partition": "fixed", "thermal.eta": 1.0},
     ]
-    # one thermal step for all (`contact` would otherwise default to a shorter one)
-    out = td.simulate(rows, overrides={**small, "numerics.thermal_every": 20})
+    out = td.simulate(rows, overrides=small)
     for metric in ("peak_temp_c", "wear_g", "tread_energy_j"):
         np.testing.assert_allclose(out[metric][0], out[metric][1], rtol=1e-9)
         np.testing.assert_allclose(out[metric][2], out[metric][3], rtol=1e-4)
@@ -156,11 +178,11 @@ def test_contact_partition_feels_the_runway(small):
     assert hot["tread_heat_stored_j"][0] < 0
 
 
-#: refinements of the default resolution (`contact`: 20 sub-steps of 10 us, a 0.2 ms thermal step)
+#: refinements of the default resolution (40 sub-steps of 10 us, a 0.4 ms thermal step)
 CONVERGENCE = {
     "base": {},
     "substep": {"numerics.thermal_every": 5},
-    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 40},
+    "dt": {"numerics.dt": 5e-6, "numerics.thermal_every": 80},
     "n_theta": {"numerics.n_theta": 512},
     "n_z": {"numerics.n_z": 24},
 }
@@ -189,9 +211,9 @@ def test_default_resolution_is_converged():
 def test_the_surface_cell_converges_at_first_order_under_runway_contact():
     """The `contact` coupling reads the surface face through the surface cell, and that is where
     the default resolution is coarsest: halving dz0 (10, 5, 2.5 um) moves the peak reported rise
-    by 1.83 and then 0.97 K at the nominal landing, first order (a ratio near 2), so the default
-    under-states the refined rise by 3.8 K (6 %) for the static wheel and 1.4 K (10 % of a 13.6 K
-    rise) half pre-spun (docs/model.md §14). Guarded here: the order stays between 1.5 and 2.5,
+    by 1.83 and then 0.93 K at the nominal landing, first order (a ratio near 2), so the default
+    under-states the refined rise by 3.7 K (6 %) for the static wheel and 1.2 K (9 % of a 13.9 K
+    rise) half pre-spun (docs/model.md §8). Guarded here: the order stays between 1.5 and 2.5,
     and the default's error against the Richardson extrapolation below 12 % of the rise and
     5 K."""
     rows = [{**r, "prespin": p} for p in (0.0, 0.5) for r in SURFACE_CELLS]
@@ -204,13 +226,12 @@ def test_the_surface_cell_converges_at_first_order_under_runway_contact():
         assert 0 < limit - coarse < min(0.12 * limit, 5.0), (start, coarse, limit)
 
 
-@pytest.mark.slow
-def test_runway_contact_keeps_a_shorter_thermal_step_and_fixed_the_longer():
-    """`contact` (the default) has 20 sub-steps (its runway conductance is stiff), the other
-    partitions 40; an explicit value wins."""
+def test_every_partition_takes_the_same_thermal_step_and_a_given_one_wins():
+    """`contact` (the default) takes the 40 sub-steps of the others: its runway uptake at the
+    step's mean surface temperature needs no shorter step (docs/model.md §8)."""
     rows = [{}, {"numerics.thermal_every": 5}, {"thermal.partition": "fixed"},
             {"thermal.partition": "effusivity", "numerics.thermal_every": 50}]  # fmt: skip
-    assert td.build_table(rows)["numerics.thermal_every"].tolist() == [20, 5, 40, 50]
+    assert td.build_table(rows)["numerics.thermal_every"].tolist() == [40, 5, 40, 50]
 
 
 def _assert_converged(base, fine, name):

@@ -132,7 +132,7 @@ class Config:
         "numerics.thermal_every",
         40,
         "-",
-        "mechanical steps per thermal step (default 20 with thermal.partition = contact)",
+        "mechanical steps per thermal step",
         1,
         1000,
         integer=True,

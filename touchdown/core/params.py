@@ -30,7 +30,6 @@ from touchdown.core.groups import (
 )
 from touchdown.core.registry import (
     _GROUPS,
-    CONTACT_THERMAL_EVERY,
     INPUT_NAMES,
     REGISTRY,
     STATIC_NAMES,
@@ -49,7 +48,7 @@ for _cls in (*_GROUPS.values(), groups.Params):
     )
 
 __all__ = [
-    "CONTACT_THERMAL_EVERY", "CORNERING_COEFFICIENT", "GRAVITY", "INF", "INPUT_NAMES",
+    "CORNERING_COEFFICIENT", "GRAVITY", "INF", "INPUT_NAMES",
     "REGISTRY", "STATIC_NAMES", "SURFACE_DERIVED", "SURFACE_SPEC", "TRACED_NAMES", "Approach",
     "Config", "Friction", "Gear", "Landing", "Params", "Rig", "Spec", "Thermal", "Turbine", "Tyre",
     "Wear", "config_from_flat", "params_from_flat", "params_to_flat",

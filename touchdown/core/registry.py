@@ -63,11 +63,6 @@ SURFACE_DERIVED = (
     "thermal.runway_specific_heat",
 )
 
-#: mechanical steps per thermal step where thermal.partition = contact and none is set: the
-#: runway conductance gives the surface cell a ~1.6 ms time constant, which the default 0.4 ms
-#: thermal step resolves too coarsely (docs/model.md, "Thermal sub-stepping")
-CONTACT_THERMAL_EVERY = 20
-
 TRACED_NAMES = tuple(n for n, (g, _, _) in REGISTRY.items() if g is not None)
 STATIC_NAMES = tuple(n for n, (g, _, _) in REGISTRY.items() if g is None)
 #: the scenario inputs an output table starts with (the aircraft, the landing, the runway)

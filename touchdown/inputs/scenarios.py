@@ -7,10 +7,8 @@ Resolution order for a parameter (later wins): the built-in default (the 747-400
 estimate), the row's aircraft (its hardware, :mod:`touchdown.inputs.aircraft`), the preset (the
 physics set, :mod:`touchdown.inputs.presets`), the parameter file, the overrides, the row's own
 column. Parameters listed in :data:`touchdown.core.params.SURFACE_DERIVED` take the row's surface
-value unless one of those layers sets them; likewise ``numerics.thermal_every`` is
-:data:`touchdown.core.params.CONTACT_THERMAL_EVERY` for rows with ``thermal.partition = contact``
-unless set. A row may give ``speed_ratio`` instead of ``speed``: the ground speed over its
-aircraft's nominal touchdown speed.
+value unless one of those layers sets them. A row may give ``speed_ratio`` instead of
+``speed``: the ground speed over its aircraft's nominal touchdown speed.
 """
 
 from __future__ import annotations
@@ -24,7 +22,6 @@ import pandas as pd
 
 from touchdown.core.errors import InputError
 from touchdown.core.params import (
-    CONTACT_THERMAL_EVERY,
     REGISTRY,
     STATIC_NAMES,
     SURFACE_DERIVED,
@@ -228,8 +225,7 @@ TABLE_COLUMNS = frozenset(TEXT_INPUTS + TRACED_NAMES + STATIC_NAMES)
 
 def _implied_options(columns: dict[str, Any], given: pd.DataFrame, explicit: set[str]) -> None:
     """The options a row's values imply unless a layer or the row sets them: water on the
-    runway switches its model on, a crab angle the side force, the ``contact`` partition its
-    thermal sub-steps (:data:`CONTACT_THERMAL_EVERY`)."""
+    runway switches its model on, a crab angle the side force."""
     water = "friction.water_model"
     if water not in explicit:  # water on the runway switches its model on, unless set
         own = given[water].to_numpy() if water in given.columns else False
@@ -241,11 +237,6 @@ def _implied_options(columns: dict[str, Any], given: pd.DataFrame, explicit: set
         crabbed = pd.to_numeric(pd.Series(columns["crab_angle"]), errors="coerce").to_numpy() != 0
         crabbed &= (columns["rig.mode"] != "on").to_numpy()  # a rig holds its own slip
         columns[lateral] = columns[lateral].where(own | ~crabbed, "brush")
-    sub_steps = "numerics.thermal_every"
-    if sub_steps not in explicit:
-        own = given[sub_steps].to_numpy() if sub_steps in given.columns else False
-        contact = (columns["thermal.partition"] == "contact").to_numpy()
-        columns[sub_steps] = np.where(own | ~contact, columns[sub_steps], CONTACT_THERMAL_EVERY)
 
 
 def _apply_aircraft(columns, rows, given, explicit, base, preset, first_row):

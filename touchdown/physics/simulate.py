@@ -59,7 +59,6 @@ class Interval:
     heat_in: Any  # [J]
     area_dt: Any  # contact area times time [m^2 s]
     length_dt: Any  # [m s]
-    rotation_dt: Any  # [rad s]
     slip_work: Any  # the wear law's load times sliding distance [N m]
 
 
@@ -155,7 +154,7 @@ def _initial_state(params: Params, model: Model, cells) -> State:
         time_of_peak_spring_back=zero,
         drag=zero,
     )
-    interval = Interval(zero, zero, zero, zero, zero)
+    interval = Interval(zero, zero, zero, zero)
     t0 = landing.t_tread0
     heat = Heat(t0, zero, t0, t0, zero, t0, zero, zero, zero, zero, zero)
     return State(
@@ -236,7 +235,6 @@ def _mechanical_step(state: State, params: Params, model: Model, held=frozenset(
         i.heat_in + dt * power,
         i.area_dt + dt * area,
         i.length_dt + dt * length,
-        i.rotation_dt + dt * (state.rotation + 0.5 * dt * omega_mid),
         i.slip_work + slip_work,
     )
     new = dataclasses.replace(
@@ -316,6 +314,7 @@ def _thermal_step(state: State, params: Params, model: Model, cells, held=frozen
     """``thermal_every`` mechanical steps, then one stencil step with the heat they produced
     (the summaries in ``held`` without derivatives)."""
     config = model.config
+    rotation_start = state.rotation
     state = lax.fori_loop(
         0, config.thermal_every, lambda _, s: _mechanical_step(s, params, model, held), state
     )
@@ -324,10 +323,12 @@ def _thermal_step(state: State, params: Params, model: Model, cells, held=frozen
     heat_rate = i.heat_in / dt  # mean friction power over the step [W]
     area = i.area_dt / dt
     length = i.length_dt / dt
-    rotation = i.rotation_dt / dt
     flux = safe_divide(heat_rate, area)  # mean friction flux over the patch [W/m^2]
 
-    share, covered, arc = thermal.column_weights(rotation, length, params, config.n_theta)
+    sweep = state.rotation - rotation_start  # the columns' means over the step's turn
+    share, covered, arc = thermal.column_weights(
+        rotation_start, sweep, length, params, config.n_theta
+    )
     strip = params.thermal.band_width
     # share of each column's strip that the patch covers: its heat A_c o_j / L over arc * b
     contact_fraction = area * share / (arc * strip)
@@ -344,7 +345,7 @@ def _thermal_step(state: State, params: Params, model: Model, cells, held=frozen
     )
     surface = thermal.surface_face_temperature(temperature, heat_input - convection, cells, params)
     reported, hottest = thermal.reported_and_hottest(temperature, cells, params, arc)
-    t_now = state.mech.step.astype(rotation.dtype) * config.dt
+    t_now = state.mech.step.astype(length.dtype) * config.dt
 
     wear_step = wear.wear_mass(i.slip_work, h.hot_temp, params)
     sharp = config.peak_sharpness

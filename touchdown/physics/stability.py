@@ -22,14 +22,15 @@ from touchdown.physics.thermal import depth_cells
 SLACK = 1e-9
 
 
-def stable_thermal_step(cells: np.ndarray, conductivity, density, specific_heat, h_air):
+def stable_thermal_step(cells: np.ndarray, conductivity, density, specific_heat, h_air,
+                        uptake=0.0):  # fmt: skip
     """Largest explicit thermal step [s] that keeps the stencil monotone, per row.
 
     The explicit update of cell i is a convex combination of old values when
     dt <= C_i / (sum of the conductances around i) (C_i = rho c dz_i per unit area); the surface
-    cell adds the air-convection conductance (the water film's on a wet runway). The runway
-    contact conductance of the `contact` partition is treated implicitly and does not enter.
-    Arguments broadcast over rows.
+    cell adds the air-convection conductance (the water film's on a wet runway) and half the
+    runway's ``uptake`` bound of the `contact` partition (its uptake is taken at the step's mean
+    surface-cell temperature: half of it explicit). Arguments broadcast over rows.
     """
     conductivity = np.asarray(conductivity, dtype=float)[..., None]
     capacity = np.asarray(density, dtype=float)[..., None] * np.asarray(specific_heat)[..., None]
@@ -38,7 +39,7 @@ def stable_thermal_step(cells: np.ndarray, conductivity, density, specific_heat,
     around = np.zeros(np.broadcast_shapes(link.shape[:-1] + (cells.size,)))
     around[..., :-1] += link
     around[..., 1:] += link
-    around[..., 0] += np.asarray(h_air, dtype=float)
+    around[..., 0] += np.asarray(h_air, dtype=float) + 0.5 * np.asarray(uptake, dtype=float)
     return np.min(capacity / around, axis=-1)
 
 
@@ -47,9 +48,11 @@ def thermal_step_limit(params: Params, config: Config) -> np.ndarray:
     th = params.thermal
     cells = depth_cells(config.n_z, config.depth, config.dz0)
     # the largest conductance outside the patch: the air's, or on water the film's (§18)
-    sink = model_of(config).water.stencil_sink(np.asarray(th.h_air, dtype=float), params, cells)
+    model = model_of(config)
+    sink = model.water.stencil_sink(np.asarray(th.h_air, dtype=float), params, cells)
+    uptake = model.partition.uptake_bound(params, cells, model)
     return stable_thermal_step(
-        cells, th.tread_conductivity, th.tread_density, th.tread_specific_heat, sink
+        cells, th.tread_conductivity, th.tread_density, th.tread_specific_heat, sink, uptake
     )
 
 

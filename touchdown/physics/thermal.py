@@ -22,6 +22,7 @@ from jax.custom_derivatives import SymbolicZero
 from touchdown.core.params import Params
 from touchdown.physics._component import component
 from touchdown.physics._smooth import safe_divide, safe_sqrt
+from touchdown.physics.tyre import with_static_footprint
 
 # --- grid (static, host side) ---------------------------------------------------------------------
 
@@ -52,22 +53,43 @@ def depth_cells(n_z: int, depth: float, dz0: float) -> np.ndarray:
 # --- patch and column geometry -----------------------------------------------------------------
 
 
-def patch_overlap(rotation, patch_length, radius, n_theta: int):
-    """Overlap o_j [m] of each tread column with the contact patch, shape (n_theta,).
+def patch_overlap(rotation, sweep, patch_length, radius, n_theta: int):
+    """Overlap o_j [m] of each tread column with the contact patch over a thermal step in which
+    the wheel turns from ``rotation`` through ``sweep`` [rad] at a steady rate: its mean over
+    the step, shape (n_theta,).
 
-    Column j spans the arc [R (theta_j + phi), R (theta_j + phi) + R dtheta] measured from the
-    bottom of the wheel; the patch spans [-L/2, L/2] under the axle. o_j is continuous in phi and
-    sums to L while L is shorter than half the circumference (L is clamped there).
+    Column j starts at s_j = R (theta_j + phi) measured from the bottom of the wheel and spans
+    the arc a = R dtheta; the patch spans [-h, h], h = L/2, under the axle. The overlap of a
+    column at s is o(s) = r(s + a + h) - r(s + a - h) - r(s + h) + r(s - h), r the ramp
+    max(x, 0), so its mean over s in [s_0, s_0 + d] (d = R |sweep|) is the same sum of the ramp's
+    means, f (r(x) + r(x + d)) / 2 with f = clip((x + d) / d, 0, 1) the share of [x, x + d]
+    above 0: exact, the overlap itself where the wheel stands still (d = 0), continuous in phi
+    and the sweep, and summing to L while L is shorter than half the circumference (L is
+    clamped there). A mean at the step's mean angle instead (the midpoint rule) puts a turning
+    wheel's heat in the wrong columns at the patch's edges, first order in the step.
     """
     circumference = 2.0 * jnp.pi * radius
     arc = circumference / n_theta
     half = 0.5 * jnp.minimum(patch_length, 0.5 * circumference)
+    travel = jnp.abs(radius * sweep)  # the mean is the same turning either way
+    low = jnp.minimum(rotation, rotation + sweep)
     # one scalar remainder, then at most one wrap per column (cheaper than a remainder each)
-    offset = jnp.mod(radius * rotation + 0.5 * circumference, circumference)
+    offset = jnp.mod(radius * low + 0.5 * circumference, circumference)
     start = offset + arc * jnp.arange(n_theta, dtype=arc.dtype)
     start = jnp.where(start >= circumference, start - circumference, start) - 0.5 * circumference
-    overlap = jnp.minimum(start + arc, half) - jnp.maximum(start, -half)
-    return jnp.maximum(overlap, 0.0)
+    scale = jnp.maximum(travel, 1e-30)  # a wheel at rest: f is 0 or 1, its gradient 0
+
+    def ramp_mean(x):
+        end = x + travel
+        return jnp.clip(end / scale, 0.0, 1.0) * 0.5 * (jnp.maximum(x, 0.0) + jnp.maximum(end, 0.0))
+
+    overlap = (ramp_mean(start + arc + half) - ramp_mean(start + arc - half)
+               - ramp_mean(start + half) + ramp_mean(start - half))  # fmt: skip
+    # exact where the column stays clear of the patch's edges over the step: the sum of ramps
+    # cancels to round-off there, not to 0 and the arc
+    clear = (start >= half) | (start + travel + arc <= -half)
+    inside = (start >= -half) & (start + travel + arc <= half)
+    return jnp.where(clear, 0.0, jnp.where(inside, arc, jnp.maximum(overlap, 0.0)))
 
 
 @jax.custom_jvp
@@ -262,13 +284,18 @@ def _runway_effusivity(params: Params, water_share):
 
 # The heat partition (option ``thermal.partition``). Each component's ``heating`` gives the
 # linearised heat input at the surface face of each column: the areal flux into column j's face
-# is ``source - uptake * T_1_new`` [W/m^2], where ``contact_fraction`` (n_theta,) is the share of
-# the column's area under the patch and ``flux`` [W/m^2] the mean friction flux over the patch.
+# is ``source - uptake * (T_1 + T_1_new) / 2`` [W/m^2], where ``contact_fraction`` (n_theta,)
+# is the share of the column's area under the patch and ``flux`` [W/m^2] the mean friction flux
+# over the patch. ``uptake_bound`` is the largest uptake a row's column can see [W/(m^2 K)], for
+# the thermal step's stability limit (NumPy, per row).
 
 
 @component("thermal.partition", "fixed")
 class FixedPartition:
     """q_tread = eta q; no uptake."""
+
+    def uptake_bound(self, params: Params, cells, model):
+        return np.zeros_like(np.asarray(params.thermal.tread_conductivity, dtype=float))
 
     def heating(self, flux, contact_fraction, patch_length, cells, params: Params,
                 water_share=None):  # fmt: skip
@@ -278,6 +305,9 @@ class FixedPartition:
 @component("thermal.partition", "effusivity")
 class EffusivityPartition:
     """q_tread = eta q with eta = e_t / (e_t + e_r) (:func:`_runway_effusivity`); no uptake."""
+
+    def uptake_bound(self, params: Params, cells, model):
+        return np.zeros_like(np.asarray(params.thermal.tread_conductivity, dtype=float))
 
     def heating(self, flux, contact_fraction, patch_length, cells, params: Params,
                 water_share=None):  # fmt: skip
@@ -293,7 +323,8 @@ class EffusivityPartition:
 @component("thermal.partition", "contact")
 class ContactPartition:
     """The runway is a sink at t_runway through h_r = (sqrt(pi)/2) e_r / sqrt(L / v), in series
-    with the half surface cell (T_s = T_1 + q dz_1 / (2k)), taken implicitly in T_1."""
+    with the half surface cell (T_s = T_1 + q dz_1 / (2k)), taken at the step's mean T_1
+    (:func:`stencil_step`)."""
 
     def heating(self, flux, contact_fraction, patch_length, cells, params: Params,
                 water_share=None):  # fmt: skip
@@ -308,6 +339,26 @@ class ContactPartition:
         )
         return source, contact_fraction * conductance
 
+    def uptake_bound(self, params: Params, cells, model):
+        """The uptake of a fully covered column at the load whose footprint just reaches the
+        tyre's width (below it the patch's width, and so its share of the strip, grows faster
+        than its runway resistance; above it only the resistance grows), against the more
+        effusive of the runway and water (on a wet row the water's share is between)."""
+        th, tyre = params.thermal, params.tyre
+        runway_e = np.maximum(
+            np.asarray(effusivity(th.runway_conductivity, th.runway_density,
+                                  th.runway_specific_heat), dtype=float),
+            float(effusivity(*WATER)),
+        )  # fmt: skip
+        width = np.asarray(tyre.width, dtype=float)
+        dwell = np.asarray(tyre.footprint_ratio, dtype=float) * width / np.asarray(
+            params.landing.speed, dtype=float)  # fmt: skip
+        band = np.asarray(with_static_footprint(params, model).thermal.band_width, dtype=float)
+        share = 0.25 * math.pi * width / band  # A_c / (L b) of the elliptic footprint
+        resistance = np.sqrt(dwell) / (0.5 * math.sqrt(math.pi) * runway_e)
+        half_cell = cells[0] / (2.0 * np.asarray(th.tread_conductivity, dtype=float))
+        return share / (resistance + half_cell)
+
 
 def stencil_step(temperature, source, uptake, air_fraction, cells, params: Params, dt,
                  outside=None):  # fmt: skip
@@ -315,7 +366,8 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
 
     Args:
         temperature: [degC], shape (n_z, n_theta).
-        source, uptake: surface heat input ``source - uptake * T_1_new`` [W/m^2], (n_theta,).
+        source, uptake: surface heat input ``source - uptake * (T_1 + T_1_new) / 2`` [W/m^2],
+            (n_theta,).
         air_fraction: share of each column's area outside the patch, (n_theta,).
         cells: cell thicknesses [m], (n_z,).
         dt: thermal step [s].
@@ -339,10 +391,13 @@ def stencil_step(temperature, source, uptake, air_fraction, cells, params: Param
     # the surface cell's explicit value, from the field itself: the new field is then one fused
     # elementwise pass over the old one
     explicit_top = temperature[0] - dt * down[0] / capacity[0]
-    top = (explicit_top + dt * (source - convection) / capacity[0]) / (
-        1.0 + dt * uptake / capacity[0]
-    )
-    heat_input = source - uptake * top
+    # the runway's uptake at the step's mean surface-cell temperature (trapezoidal): the
+    # implicit end alone (backward Euler) under-heated the tread by a first-order error that
+    # set the thermal step under `contact` (docs/model.md §8, Thermal sub-stepping)
+    half_uptake = 0.5 * uptake
+    gain = source - convection - half_uptake * temperature[0]
+    top = (explicit_top + dt * gain / capacity[0]) / (1.0 + dt * half_uptake / capacity[0])
+    heat_input = source - half_uptake * (temperature[0] + top)
     # padded onto the surface row, not selected there: a fused update then evaluates the surface
     # input once per column (pad's branch), not per cell (a select evaluates both sides), when
     # nothing else reads it (e.g. a tangent whose other uses are pruned; benchmarks/README.md)
@@ -364,11 +419,14 @@ def surface_face_temperature(temperature, net_flux, cells, params: Params):
     return temperature[0] + net_flux * cells[0] / (2.0 * params.thermal.tread_conductivity)
 
 
-def column_weights(rotation, patch_length, params: Params, n_theta: int):
-    """Share of the patch heat each column takes, o_j / L (sums to 1), and o_j / (R dtheta)."""
+def column_weights(rotation, sweep, patch_length, params: Params, n_theta: int):
+    """Share of the patch heat each column takes, o_j / L (sums to 1), and o_j / (R dtheta),
+    over a step that turns the wheel from ``rotation`` through ``sweep`` [rad]
+    (:func:`patch_overlap`)."""
     radius = params.tyre.radius
     arc = 2.0 * jnp.pi * radius / n_theta
-    # materialised once: XLA otherwise recomputes it (a remainder and four selects per column)
+    # materialised once: XLA otherwise recomputes it (a remainder and selects per column)
     # inside each of its three consumers
-    overlap = lax.optimization_barrier(patch_overlap(rotation, patch_length, radius, n_theta))
+    overlap = patch_overlap(rotation, sweep, patch_length, radius, n_theta)
+    overlap = lax.optimization_barrier(overlap)
     return safe_divide(overlap, jnp.sum(overlap)), overlap / arc, arc
