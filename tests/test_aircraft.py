@@ -96,14 +96,15 @@ def test_the_loaded_radius_agrees_with_the_data_books_static_loaded_radius():
 
 
 #: the 747-400 on its two presets, float64, as the pre-library code (git 1564962) gave them,
-#: re-recorded once when the thermal step changed (git 1affbbe, 40 sub-steps with a trapezoidal
-#: runway uptake: the friction work is the same to the last digit, the mechanics do not read
-#: it): td.simulate([{"prespin": 0.0}, {"prespin": 0.5, "sink_rate": 1.0}], preset=P, ...)
+#: re-recorded once when the thermal step changed (40 sub-steps with a trapezoidal runway
+#: uptake) and the presets were refitted at it (K_e +0.09 %, the FE wheel's inertia +0.02 %;
+#: the default preset's friction work is the same to the last digit, the mechanics do not read
+#: the tread): td.simulate([{"prespin": 0.0}, {"prespin": 0.5, "sink_rate": 1.0}], preset=P, ...)
 BEFORE = {
-    "default": [(81.56798167197235, 11.159961409740513, 262077.78137159967),
-                (30.764537429696734, 2.4066347807253465, 64996.40113718911)],
-    FE: [(280.22951647591344, 58.166357821766326, 953682.382189521),
-         (187.04903437970435, 34.69357444967012, 680310.7858156625)],
+    "default": [(81.56798167197235, 11.16928683733646, 262077.78137159967),
+                (30.764537429696734, 2.4086458000804734, 64996.40113718911)],
+    FE: [(280.2175075658629, 58.2242660726419, 953854.0472329942),
+         (187.03685775499753, 34.72705211997952, 680417.0163625382)],
 }  # fmt: skip
 
 

@@ -181,11 +181,11 @@ def test_history_is_consistent_with_the_metrics(small):
     history = td.simulate_history(rows, every=5, overrides=small)[0]
     metrics = td.simulate(rows, overrides=small).iloc[0]
     assert metrics["simulated_time_s"] == 0.2  # settled: the history's horizon is the run's
-    # 1000 thermal steps (0.2 ms: the default `contact` partition's) recorded every 5, plus the
+    # 500 thermal steps (0.4 ms: the default `contact` partition's) recorded every 5, plus the
     # initial state
-    assert history["time_s"].shape == (201,)
-    assert history["temperature_c"].shape == (201, 64, 12)
-    assert history["reported_temp_c"].shape == (201, 64)
+    assert history["time_s"].shape == (101,)
+    assert history["temperature_c"].shape == (101, 64, 12)
+    assert history["reported_temp_c"].shape == (101, 64)
     np.testing.assert_allclose(history["time_s"][-1], 0.2, rtol=1e-9)
     np.testing.assert_allclose(history["friction_energy_j"][-1], metrics["friction_energy_j"])
     np.testing.assert_allclose(history["wear_g"][-1], metrics["wear_g"])

@@ -223,11 +223,11 @@ def test_history_files_hold_the_time_series_of_the_chosen_cases(tmp_path):
     assert len(pd.read_parquet(out)) == 6  # dataset readers skip the _history folder
     frame = read_dataset(out)
     history = td.read_history(out / "_history" / "case-000004.parquet")
-    # 1000 thermal steps of 0.2 ms (`contact`): every 5th (the first divisor giving <= 200),
+    # 500 thermal steps of 0.4 ms (`contact`): every 4th (the first divisor giving <= 200),
     # plus t = 0
-    assert history["time_s"].shape == (201,)
-    assert history["temperature_c"].shape == (201, 64, 12)
-    assert history["reported_temp_c"].shape == (201, 64)
+    assert history["time_s"].shape == (126,)
+    assert history["temperature_c"].shape == (126, 64, 12)
+    assert history["reported_temp_c"].shape == (126, 64)
     row = frame.iloc[4]
     np.testing.assert_allclose(
         history["friction_energy_j"][-1], row["friction_energy_j"], rtol=1e-5
