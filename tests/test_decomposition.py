@@ -45,7 +45,8 @@ def test_a_held_temperature_decomposes_as_the_closed_form():
         remaining = component.initial(4, jnp.float64(0.0))
         for _ in range(steps):
             field = jnp.full((config.n_z, 4), t_c)  # the temperature held each step
-            _, remaining = component.react(remaining, field, cells, params, total / steps, 1.0)
+            _, remaining = component.react(remaining, field, field, cells, params, total / steps,
+                                            1.0)
         expected = 0.0
         for e, log_a, share in ((th.decomposition_energy_1, th.decomposition_log10_rate_1,
                                  th.decomposition_share_1),
@@ -70,9 +71,9 @@ def _column(params, cells, dt, duration, source, uptake=0.0, t0=22.0):
     zero = jnp.zeros((1,))
 
     def body(carry, _):
-        field, remaining = carry
-        field, _, _ = thermal.stencil_step(field, source, uptake, zero, grid, params, dt)
-        return component.react(remaining, field, grid, params, dt, 1.0), None
+        start, remaining = carry
+        field, _, _ = thermal.stencil_step(start, source, uptake, zero, grid, params, dt)
+        return component.react(remaining, start, field, grid, params, dt, 1.0), None
 
     start = (jnp.full((cells.size, 1), t0), component.initial(1, jnp.float64(0.0)))
     (_, remaining), _ = lax.scan(body, start, None, length=round(duration / dt))
@@ -109,14 +110,15 @@ def _reference_column(params, flux, duration, t0=22.0, dz=0.5e-6, depth=0.6e-3):
 def test_a_slab_under_constant_flux_decomposes_as_a_refined_reference():
     """5 MW/m^2 for 20 ms (the surface near 1 100 degC): the package's stencil and kinetics on a
     1 um grid give the decomposed mass of an independent refined slab (0.5 um, every cell
-    reacting) within 0.1 % (measured 1e-4), and on the default grid and thermal step (10 um
-    graded, 0.2 ms) within 5 %, the issue's tolerance (measured 1.8 %)."""
+    reacting) within 0.1 % (measured 3e-5), and on the default grid and thermal step (10 um
+    graded, 0.4 ms) within 5 %, the issue's tolerance (measured 1.2 %; 5.4 % with the rate at the
+    step's end temperature)."""
     params, _ = scenario(**ON)
     flux, duration = 5e6, 0.02
     reference = _reference_column(params, flux, duration)
     fine = _column(params, np.full(600, 1e-6), 2e-6, duration, flux)
     np.testing.assert_allclose(fine, reference, rtol=1e-3)
-    default = _column(params, thermal.depth_cells(16, 4e-3, 1e-5), 2e-4, duration, flux)
+    default = _column(params, thermal.depth_cells(16, 4e-3, 1e-5), 4e-4, duration, flux)
     np.testing.assert_allclose(default, reference, rtol=5e-2)
 
 
@@ -163,10 +165,10 @@ def test_only_the_top_cells_react():
 
 def test_decomposed_mass_converges_under_refinement():
     """The default grid's decomposed mass within 5 % of a refined run's (the issue's tolerance;
-    measured 2.5 % against a 2.5 um surface cell), each halving of the surface cell moving it by
-    less than 2 % (measured 1.2 and 1.4 %: the surface's first-order grid error, docs/model.md
-    §8, sets the rate, not yet in its asymptotic range), and the thermal step alone, 40 against
-    5 sub-steps, by less than 1 % (measured 0.45 %)."""
+    measured 2.7 % against a 2.5 um surface cell), each halving of the surface cell moving it by
+    less than 2 % (measured 1.4 and 1.4 %: the surface's first-order grid error, docs/model.md
+    §8, sets the rate), and the thermal step alone, 40 against 5 sub-steps, by less than 1 %
+    (measured 0.24 %)."""
     grids = [{}, {"numerics.dz0": 5e-6, "numerics.thermal_every": 10},
              {"numerics.dz0": 2.5e-6, "numerics.thermal_every": 5}, {"numerics.thermal_every": 5}]
     out = td.simulate([{**ON, **g} for g in grids])

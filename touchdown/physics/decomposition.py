@@ -4,13 +4,13 @@
 ``off``: the rubber only heats. ``arrhenius``: each cell of the top :data:`REACTING_DEPTH` of the
 tread holds the remaining fraction a_i of two parallel first-order steps (i = 1: the oils with
 the natural rubber; 2: the SBR/BR), each decomposing at k_i = A_i exp(-E_i / (R T)) and taking
-its mass share s_i of the compound; the rest (carbon black, ash) stays. Over a thermal step at
-the cell's temperature a_i falls by exp(-k_i dt) (exact for a held temperature: no step limit,
-however fast the reaction), the decomposed mass rho dz sum_i s_i (a_i - a_i') leaves as smoke
-and deposit, and its heat of decomposition Delta_h comes out of the cell: the cell's
-temperature falls by Delta_h sum_i s_i Delta a_i / c. The cell keeps its thickness and
-properties (a remaining-mass fraction, not a receding surface: docs/model.md §22 says why and
-what that leaves out).
+its mass share s_i of the compound; the rest (carbon black, ash) stays. Over a thermal step, at
+the cell's mean temperature of the step, a_i falls by exp(-k_i dt) (exact for a held
+temperature: no step limit, however fast the reaction), the decomposed mass
+rho dz sum_i s_i (a_i - a_i') leaves as smoke and deposit, and its heat of decomposition Delta_h
+comes out of the cell: the cell's temperature falls by Delta_h sum_i s_i Delta a_i / c. The cell
+keeps its thickness and properties (a remaining-mass fraction, not a receding surface:
+docs/model.md §22 says why and what that leaves out).
 """
 
 from __future__ import annotations
@@ -50,8 +50,9 @@ class NoDecomposition:
         """The option's part of the scan's state: none."""
         return None
 
-    def react(self, remaining, temperature, cells, params: Params, dt, column_area):
-        """(new temperature [degC], new state) after a thermal step ``dt`` [s]: unchanged."""
+    def react(self, remaining, start, temperature, cells, params: Params, dt, column_area):
+        """(new temperature [degC], new state) after a thermal step ``dt`` [s] that took the
+        field from ``start`` to ``temperature``: unchanged."""
         return temperature, None
 
     def decomposed(self, remaining, zero):
@@ -90,11 +91,13 @@ class ArrheniusDecomposition:
         share = jnp.stack([th.decomposition_share_1, th.decomposition_share_2])
         return energy[:, None, None], log_rate[:, None, None], share[:, None, None]
 
-    def react(self, remaining: Remaining, temperature, cells, params: Params, dt, column_area):
+    def react(self, remaining: Remaining, start, temperature, cells, params: Params, dt,
+              column_area):  # fmt: skip
         th = params.thermal
         energy, log_rate, share = self._steps(params)
-        top = temperature[: self.cells]
-        kelvin = top + 273.15
+        # the rate at the step's mean temperature: at its end temperature the heating surface
+        # cell over-reacted by an error first order in the step (docs/model.md §22)
+        kelvin = 0.5 * (start[: self.cells] + temperature[: self.cells]) + 273.15
         # k dt = exp(ln(10) log10 A - E / (R T)) dt: two exponentials per step and cell
         exponent = math.log(10.0) * log_rate - energy / (GAS_CONSTANT * kelvin[None])
         fraction = remaining.fraction * jnp.exp(-jnp.exp(exponent) * dt)

@@ -341,7 +341,7 @@ def _thermal_step(state: State, params: Params, model: Model, cells, held=frozen
     )
     column_area = arc * strip
     temperature, decomposition = model.decomposition.react(
-        state.decomposition, temperature, cells, params, dt, column_area
+        state.decomposition, state.temperature, temperature, cells, params, dt, column_area
     )
     surface = thermal.surface_face_temperature(temperature, heat_input - convection, cells, params)
     reported, hottest = thermal.reported_and_hottest(temperature, cells, params, arc)
