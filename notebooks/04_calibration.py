@@ -59,8 +59,10 @@ ax.grid(alpha=0.3)
 plot.save(figure, FIGURES / "04_calibration_loss")
 
 # %% [markdown]
-# Reading: on their own presets the FE touchdowns and slide sit inside their bands and the
-# measured slide within 10 % of its rise. The FE rows' intervals are wide and skewed upwards:
-# four temperatures fix the FE footprint's depth and length only together. The measured slide's
-# interval is a point: the default preset's uncertain values (the wheel's inertia, K_e) do not
-# enter a locked slide's temperature.
+# Reading: on their own presets the FE touchdowns and slide sit inside their bands; the
+# measured slide, its rubber decomposing as its set-up says, sits 13 % of its rise below the
+# measurement (10 % with the decomposition off). The FE rows' intervals are wide and skewed
+# upwards: four temperatures fix the FE footprint's depth and length only together. The measured
+# slide's interval is narrow: of the default preset's uncertain values only the footprint's
+# shape and the decomposition's kinetics enter a locked slide's temperature (the wheel's inertia
+# and K_e do not).
