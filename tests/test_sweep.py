@@ -17,6 +17,7 @@ from helpers import SMALL, SMALL_FIXED
 
 import touchdown as td
 from touchdown.core import errors
+from touchdown.execution import batch
 from touchdown.execution.jobs import SimulateJob
 from touchdown.execution.sweep import load_spec, read_dataset, run_sweep
 from touchdown.interfaces.cli import main
@@ -175,10 +176,19 @@ def test_a_case_may_refine_a_fixed_value(tmp_path):
 GRID12 = GRID.replace("values = [0.0, 0.5]", "values = [0.0, 0.25, 0.5, 0.75]")
 
 
-def test_parquet_parts_columns_metadata_and_manifest(tmp_path):
+def test_parquet_parts_columns_metadata_and_manifest(tmp_path, monkeypatch):
     spec = load_spec(write(tmp_path, GRID12 + '\n[[cases]]\ncase = "a"\nmu = 0.6\n'))
     out = tmp_path / "out"
+    sizes = []  # the rows of each kernel call
+    kernel_of = batch.batched_kernel
+
+    def spy(config, **settings):
+        kernel = kernel_of(config, **settings)
+        return lambda params: sizes.append(len(params.landing.speed)) or kernel(params)
+
+    monkeypatch.setattr(batch, "batched_kernel", spy)
     manifest = run_sweep(spec, out, chunk_size=8, quiet=True)
+    assert sizes == [8, 8]  # the short last part (4 rows) runs on the full parts' kernel
     parts = sorted(out.glob("part-*.parquet"))
     assert [p.name for p in parts] == ["part-00000.parquet", "part-00001.parquet"]
     table = pq.read_table(out)  # pyarrow reads the directory as one dataset

@@ -127,6 +127,7 @@ def chunks(
     devices: int | None = None,
     by_config: bool = True,
     design: Design | None = None,
+    full: bool = False,
 ):
     """The padded, device-split chunks of a resolved table, grouped by static configuration.
 
@@ -135,7 +136,8 @@ def chunks(
     positions of the chunk's real rows, and their ``Params`` batch padded (by repeating the last
     row) to :func:`padded_length` and placed over ``devices`` local devices (None: all). Rows in
     ``skip`` are left out. ``design``: the table's (:func:`~touchdown.inputs.design.design_of`),
-    where the caller has it already.
+    where the caller has it already. ``full``: every chunk padded to ``chunk_size`` rows (one
+    kernel shape for every chunk), not to :func:`padded_length` of its own rows.
     """
     if chunk_size < 1:
         raise InputError(f"chunk_size = {chunk_size} is not allowed: must be >= 1")
@@ -148,7 +150,7 @@ def chunks(
         index = index[~skip[index]]
         if index.size == 0:
             continue
-        size = padded_length(index.size, chunk_size, len(used))
+        size = padded_length(chunk_size if full else index.size, chunk_size, len(used))
         for start in range(0, index.size, size):
             rows = index[start : start + size]
             padded = np.concatenate([rows, np.full(size - rows.size, rows[-1])])
@@ -244,7 +246,7 @@ def run_table(
         out["status"] = np.full(n, int(Status.UNSTABLE), np.int32)
         parts = chunks(
             rows, dtype=options.dtype, chunk_size=options.rows_per_chunk, skip=skip,
-            devices=options.devices, design=design,
+            devices=options.devices, design=design, full=options.full_chunks,
         )  # fmt: skip
         for config, index, batch in parts:
             metrics, _ = batched_kernel(config, devices=options.devices)(batch)

@@ -38,6 +38,9 @@ class RunOptions:
         chunk_size: rows per compiled call (None: 1024, a sweep's: its file's); a smaller batch is
             padded to the next power of two.
         devices: how many local devices share each chunk (None: all).
+        full_chunks: pad every chunk to ``chunk_size`` rows, not to the next power of two: the
+            chunks of one static configuration then share one compiled kernel (a sweep of several
+            parts: its short last part is not traced and compiled again for its own size).
 
     A resolved table (:func:`touchdown.build_table`, a sweep's chunk) is taken as it is: its
     rows already hold the preset, parameter file and overrides they were resolved with.
@@ -50,6 +53,7 @@ class RunOptions:
     precision: str | None = None
     chunk_size: int | None = None
     devices: int | None = None
+    full_chunks: bool = False
 
     def __post_init__(self):
         if not isinstance(self.preset, str):

@@ -188,7 +188,7 @@ def solve_table(
         design = design_of(rows)  # the rows as the kernel takes them, built once
         parts = chunks(
             rows, dtype=dtype, chunk_size=options.rows_per_chunk, skip=design.unstable(),
-            devices=options.devices, design=design,
+            devices=options.devices, design=design, full=options.full_chunks,
         )  # fmt: skip
         for config, index, params in parts:
             solver = solver_kernel(config, n_scan, max_iter, options.devices, criterion)
