@@ -52,9 +52,12 @@ print("\n".join(fit.uncertainty.lines()))
 import matplotlib.pyplot as plt  # noqa: E402  (after touchdown.interfaces.plot chose the Agg backend)
 
 figure, ax = plt.subplots(figsize=(6, 4))
-ax.semilogy([t["iteration"] for t in fit.trace], [t["loss"] for t in fit.trace], marker="o")
+# relative to the first loss: re-run from the shipped values, the fit moves it in its 7th digit
+start = fit.trace[0]["loss"]
+ax.plot([t["iteration"] for t in fit.trace], [t["loss"] / start - 1.0 for t in fit.trace],
+        marker="o")  # fmt: skip
 ax.set_xlabel("L-BFGS iteration [-]")
-ax.set_ylabel("loss: mean squared residual in target bands [-]")
+ax.set_ylabel(f"loss change from its start ({start:.4f}) [-]")
 ax.grid(alpha=0.3)
 plot.save(figure, FIGURES / "04_calibration_loss")
 
