@@ -103,6 +103,7 @@ def test_run_options_are_one_object_or_its_keywords(small):
         ({"chunk_size": 0}, "chunk_size = 0 is not allowed: must be an integer >= 1"),
         ({"precision": "float16"}, "precision = 'float16' is not allowed"),
         ({"devices": 1.5}, "devices = 1.5 is not allowed"),
+        ({"full_chunks": "yes"}, "full_chunks = 'yes' is not allowed: must be True or False"),
     ]:
         with pytest.raises(td.InputError, match=words):
             td.RunOptions(**bad)

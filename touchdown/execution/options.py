@@ -74,6 +74,9 @@ class RunOptions:
         count = self.devices
         if count is not None and (isinstance(count, bool) or not isinstance(count, int)):
             raise InputError(f"devices = {count!r} is not allowed: must be an integer or None")
+        if not isinstance(self.full_chunks, bool):
+            raise InputError(f"full_chunks = {self.full_chunks!r} is not allowed: must be True "
+                             "or False")  # fmt: skip
 
     @property
     def rows_per_chunk(self) -> int:
