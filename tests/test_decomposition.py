@@ -45,8 +45,9 @@ def test_a_held_temperature_decomposes_as_the_closed_form():
         remaining = component.initial(4, jnp.float64(0.0))
         for _ in range(steps):
             field = jnp.full((config.n_z, 4), t_c)  # the temperature held each step
-            _, remaining = component.react(remaining, field, field, cells, params, total / steps,
-                                            1.0)
+            _, remaining = component.react(
+                remaining, field, field, cells, params, total / steps, 1.0
+            )
         expected = 0.0
         for e, log_a, share in ((th.decomposition_energy_1, th.decomposition_log10_rate_1,
                                  th.decomposition_share_1),
@@ -169,8 +170,12 @@ def test_decomposed_mass_converges_under_refinement():
     less than 2 % (measured 1.4 and 1.4 %: the surface's first-order grid error, docs/model.md
     §8, sets the rate), and the thermal step alone, 40 against 5 sub-steps, by less than 1 %
     (measured 0.24 %)."""
-    grids = [{}, {"numerics.dz0": 5e-6, "numerics.thermal_every": 10},
-             {"numerics.dz0": 2.5e-6, "numerics.thermal_every": 5}, {"numerics.thermal_every": 5}]
+    grids = [
+        {},
+        {"numerics.dz0": 5e-6, "numerics.thermal_every": 10},
+        {"numerics.dz0": 2.5e-6, "numerics.thermal_every": 5},
+        {"numerics.thermal_every": 5},
+    ]
     out = td.simulate([{**ON, **g} for g in grids])
     default, half, quarter, steps = out["decomposed_g"]
     assert default == pytest.approx(quarter, rel=0.05)
