@@ -95,7 +95,7 @@ def _chunks(table: pd.DataFrame, options: RunOptions):
     """(rows, padded rows, Params batch) over a table, on one device: no static option changes
     the approach phase, so the rows are not grouped."""
     parts = chunks(table, dtype=options.dtype, chunk_size=options.rows_per_chunk, devices=1,
-                   by_config=False)  # fmt: skip
+                   by_config=False, full=options.full_chunks)  # fmt: skip
     for _, rows, batch in parts:
         padded = np.concatenate([rows, np.full(batch.landing.speed.shape[0] - rows.size, rows[-1])])
         yield rows, padded, batch

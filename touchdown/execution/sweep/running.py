@@ -217,8 +217,7 @@ def run_sweep(
     total_rows = sum(c.rows.stop - c.rows.start for c in chunks)
     chunks = [c for c in chunks if c.index in todo]
     done_rows = total_rows - sum(c.rows.stop - c.rows.start for c in chunks)
-    # several parts: the short last one runs on the full parts' kernel, not one traced and
-    # compiled for its own size (docs/sweeps.md, Start-up)
+    # several parts share one kernel: the short last one is padded (docs/sweeps.md, Start-up)
     state = _PartState(tables, job, options.replace(full_chunks=n_chunks > 1), meta, folder)
     with progress_bar(total_rows, "rows", quiet, initial=done_rows) as bar:
         to_run = None if quiet else total_rows - done_rows
